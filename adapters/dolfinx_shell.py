@@ -1,0 +1,348 @@
+"""Linear pre-tensioned orthotropic Reissner–Mindlin (Naghdi) shell in DOLFINx (0.5.2 and 0.9).
+
+Public API (SI units: m, N, Pa, kg)::
+
+    from adapters.dolfinx_shell import ShellMaterial, Support, ShellModel
+
+    mat = ShellMaterial(E_L, E_T, G_LT, G_13, G_23, nu_LT, thickness, mass_per_area)
+    sup = [Support(nodes, (1, 2)), Support(nodes2, (0, 1, 2), rotations=(0,))]
+    model = ShellModel(shell_mesh, mat, sup, tension=10e3, axis=(1, 0, 0),
+                       gravity=(0, 0, -9.81), comm=MPI.COMM_SELF)
+    sol = model.solve(nodal_forces, self_weight=True)   # nodal_forces: (N, 3) [N]
+    sol.u           # (N, 3) displacement [m] in the INPUT node order of shell_mesh
+    sol.reactions   # (N, 3) support forces K u - f [N] (zero where no constraint)
+    sol.moments     # (N, 3) support moments [N m] at rotation-constrained nodes
+    sol.timings     # {"rhs", "solve", "reactions"} [s]
+    model.write("out.xdmf" or "out.pvd", sol)
+    model.n_dofs, model.timings   # {"mesh", "compile", "assembly", "factorisation"} [s]
+    model.weight                 # (3,) total self-weight force vector [N]
+    model.area_load(p)           # (N, 3) consistent nodal forces of a uniform traction p [Pa]
+
+Formulation (one cell type per model: ``triangle6`` or ``quad9`` of a :class:`ShellMesh`):
+
+* unknowns: displacement u (3 global components) and rotation vector theta (3 global
+  components), degree 2; on triangles both are enriched with the cubic bubble (P2+B3).
+  The director change is theta x n, so folds (trough edges) need no special treatment.
+* local frame per quadrature point from the geometry Jacobian: e3 = unit normal,
+  e1 = ``axis`` projected onto the tangent plane (belt direction), e2 = e3 x e1.
+* membrane strain sym(e_a . grad u . e_b), curvature of theta x n with n frozen per
+  point (exact on flat facets, which is what the belt meshes are), transverse shear
+  e3 . grad u . e_a + (theta x e3) . e_a, drilling strain theta.e3 - in-plane rotation,
+  penalised with a small stiffness ``drill * G_LT * t`` (Hughes–Brezzi type).
+* shear locking: transverse shear and drilling energies are integrated with the reduced
+  rule (3 points on triangles, 2x2 Gauss on quads), everything else with the full rule
+  (degree 4). Constraint counting: P2+B3 has 3 nodes per triangle (9 bending dofs vs 6
+  shear constraints), Q9 has 4 nodes per quad (12 vs 8): ratio 1.5, lock-free; the
+  Navier tests at a/h = 1000 demonstrate it.
+* pre-tension T [N] along e1, spread over the belt width B (``width``, default mesh area
+  / extent along ``axis``): membrane prestress N0 = T/B [N/m]; its geometric stiffness
+  int N0 (grad u e1).(grad v e1) dA linearises about the pre-tensioned shape. The
+  prestress is in equilibrium with a dead traction T at the belt ends (take-up), which
+  therefore adds no load and no constraint: leave the ends free along the belt and fix
+  the belt axially at a single place only.
+* supports: homogeneous constraints on global translation components (0, 1, 2 = x, y, z)
+  and optionally rotation components of given input nodes. Prescribed non-zero
+  displacements are not supported.
+* K is assembled and LU-factorised once (MUMPS when PETSc has it); every ``solve`` is a
+  forward/back substitution.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import ufl
+from dolfinx import fem
+from mpi4py import MPI
+from petsc4py import PETSc
+
+from meshes.shell_mesh import ShellMesh
+
+from . import dolfinx_compat as compat
+
+KAPPA_SHEAR = 5.0 / 6.0  # shear correction factor of a homogeneous section
+Q_FULL = 4  # quadrature degree of membrane, bending, prestress and loads
+Q_REDUCED = 2  # transverse shear + drilling (3-point rule / 2x2 Gauss)
+
+
+@dataclass
+class ShellMaterial:
+    """Orthotropic belt, L = along ``axis`` (e1), T = across (e2), 3 = normal.
+
+    Moduli in Pa, thickness in m, mass_per_area in kg/m^2. ``nu_LT`` is the Poisson
+    ratio of transverse contraction under longitudinal stress (nu_TL = nu_LT E_T/E_L).
+    """
+    E_L: float
+    E_T: float
+    G_LT: float
+    G_13: float
+    G_23: float
+    nu_LT: float
+    thickness: float
+    mass_per_area: float = 0.0
+
+    @classmethod
+    def isotropic(cls, E: float, nu: float, thickness: float, mass_per_area: float = 0.0) -> "ShellMaterial":
+        G = E / (2.0 * (1.0 + nu))
+        return cls(E, E, G, G, G, nu, thickness, mass_per_area)
+
+    def plane_stress(self) -> np.ndarray:
+        """3x3 reduced stiffness Q [Pa] acting on (eps11, eps22, 2 eps12)."""
+        nu_TL = self.nu_LT * self.E_T / self.E_L
+        d = 1.0 - self.nu_LT * nu_TL
+        return np.array([[self.E_L / d, self.nu_LT * self.E_T / d, 0.0],
+                         [self.nu_LT * self.E_T / d, self.E_T / d, 0.0],
+                         [0.0, 0.0, self.G_LT]])
+
+
+@dataclass
+class Support:
+    """Constrain translation ``components`` (0, 1, 2 = global x, y, z) and rotation
+    components ``rotations`` (about global x, y, z) of the input ``nodes`` to zero."""
+    nodes: np.ndarray
+    components: tuple = (0, 1, 2)
+    rotations: tuple = ()
+
+    def __post_init__(self):
+        self.nodes = np.unique(np.asarray(self.nodes, dtype=np.int64))
+
+
+@dataclass
+class ShellSolution:
+    u: np.ndarray  # (N, 3) m
+    reactions: np.ndarray  # (N, 3) N
+    moments: np.ndarray  # (N, 3) N m
+    rotations: np.ndarray  # (N, 3) rad
+    timings: dict = field(default_factory=dict)
+
+
+def _frame(msh, axis):
+    """Orthonormal (e1, e2, e3) at each point: e3 normal, e1 = axis in the tangent plane."""
+    J = ufl.Jacobian(msh)
+    n = ufl.cross(ufl.as_vector([J[i, 0] for i in range(3)]), ufl.as_vector([J[i, 1] for i in range(3)]))
+    e3 = n / ufl.sqrt(ufl.dot(n, n))
+    t = axis - ufl.dot(axis, e3) * e3
+    e1 = t / ufl.sqrt(ufl.dot(t, t))
+    e2 = ufl.cross(e3, e1)
+    return e1, e2, e3
+
+
+def _strains(u, th, e1, e2, e3):
+    """Membrane (Voigt, engineering shear), curvature, shear and drilling strains."""
+    gu, gt = ufl.grad(u), ufl.grad(th)
+
+    def c(a, G, b):  # component a . G . b of a 3x3 tangential gradient
+        return ufl.dot(a, ufl.dot(G, b))
+
+    eps = ufl.as_vector([c(e1, gu, e1), c(e2, gu, e2), c(e1, gu, e2) + c(e2, gu, e1)])
+    # d(theta x n)/dx_b . e_a = (d theta/dx_b) . (n x e_a), with n x e1 = e2, n x e2 = -e1
+    kap = ufl.as_vector([c(e2, gt, e1), -c(e1, gt, e2), c(e2, gt, e2) - c(e1, gt, e1)])
+    gam = ufl.as_vector([c(e3, gu, e1) + ufl.dot(th, e2), c(e3, gu, e2) - ufl.dot(th, e1)])
+    drill = ufl.dot(th, e3) - 0.5 * (c(e2, gu, e1) - c(e1, gu, e2))
+    return eps, kap, gam, drill
+
+
+class ShellModel:
+    """Assembled and factorised shell; see the module docstring."""
+
+    def __init__(self, mesh: ShellMesh, material: ShellMaterial, supports: list[Support],
+                 tension: float = 0.0, axis=(1.0, 0.0, 0.0), gravity=(0.0, 0.0, -9.81),
+                 comm=MPI.COMM_SELF, width: float | None = None, drill: float = 1e-3):
+        if comm.size != 1:
+            raise NotImplementedError("the shell adapter runs in serial (comm of size 1)")
+        self.timings: dict = {}
+        t0 = time.perf_counter()
+        if len(mesh.blocks) != 1 or mesh.blocks[0].cell_type not in compat.CELLS:
+            raise ValueError("one block of triangle6 or quad9 cells is required by DOLFINx")
+        cell_type = mesh.blocks[0].cell_type
+        self.mesh, self.material, self.supports = mesh, material, list(supports)
+        self.n_nodes = len(mesh.nodes)
+        cells = mesh.blocks[0].cells[:, compat.gmsh_to_dolfinx_perm(cell_type)]
+        self.msh = compat.create_manifold_mesh(comm, cells, mesh.nodes, cell_type)
+        self.V = compat.shell_space(self.msh, bubble=(cell_type == "triangle6"))
+        self.node_dofs = self._node_dofs()
+        self.n_dofs = self.V.dofmap.index_map.size_local * self.V.dofmap.index_map_bs
+        self.timings["mesh"] = time.perf_counter() - t0
+
+        t0 = time.perf_counter()
+        msh, mat = self.msh, material
+        const = lambda v: fem.Constant(msh, compat.SCALAR(v) if np.ndim(v) == 0 else np.asarray(v, dtype=compat.SCALAR))
+        self.c_axis = const(np.asarray(axis, float) / np.linalg.norm(axis))
+        self.c_Q = const(mat.plane_stress())
+        self.c_t = const(mat.thickness)
+        self.c_G = const([mat.G_13, mat.G_23])
+        self.c_kd = const(drill * mat.G_LT)
+        self.c_N0 = const(0.0)
+        self.c_alpha = self._psri_weight(mat.thickness)
+        self.c_mg = const(mat.mass_per_area * np.asarray(gravity, float))
+        e1, e2, e3 = _frame(msh, self.c_axis)
+        self.frame = (e1, e2, e3)
+        (u, th), (v, ph) = ufl.TrialFunctions(self.V), ufl.TestFunctions(self.V)
+        eu, ku, gu, du = _strains(u, th, e1, e2, e3)
+        ev, kv, gv, dv = _strains(v, ph, e1, e2, e3)
+        dxF = ufl.dx(domain=msh, metadata={"quadrature_degree": Q_FULL})
+        dxR = ufl.dx(domain=msh, metadata={"quadrature_degree": Q_REDUCED})
+        t, Q, G = self.c_t, self.c_Q, self.c_G
+        a = (t * ufl.dot(ev, ufl.dot(Q, eu)) + t ** 3 / 12 * ufl.dot(kv, ufl.dot(Q, ku))) * dxF \
+            + self.c_N0 * ufl.dot(ufl.dot(ufl.grad(v), e1), ufl.dot(ufl.grad(u), e1)) * dxF \
+            + self.c_alpha * KAPPA_SHEAR * t * (G[0] * gu[0] * gv[0] + G[1] * gu[1] * gv[1]) * dxF \
+            + (1 - self.c_alpha) * KAPPA_SHEAR * t * (G[0] * gu[0] * gv[0] + G[1] * gu[1] * gv[1]) * dxR \
+            + self.c_kd * t * du * dv * dxR
+        self.a = compat.form(a)
+        self.L_sw = compat.form(ufl.dot(self.c_mg, v) * dxF)
+        self.area = float(fem.assemble_scalar(compat.form(fem.Constant(msh, compat.SCALAR(1.0)) * dxF)))
+        self.timings["compile"] = time.perf_counter() - t0
+
+        xs = mesh.nodes @ (np.asarray(axis, float) / np.linalg.norm(axis))
+        self.width = float(width) if width is not None else self.area / (xs.max() - xs.min())
+        self.tension = float(tension)
+        self.c_N0.value = self.tension / self.width
+
+        # constrained dofs (homogeneous) and the factorised operator
+        bc = []
+        for s in self.supports:
+            cols = list(s.components) + [3 + r for r in s.rotations]
+            d = self.node_dofs[np.ix_(s.nodes, cols)].ravel()
+            if np.any(d < 0):
+                raise ValueError("a support names a node that belongs to no cell")
+            bc.append(d)
+        self.bc_dofs = np.unique(np.concatenate(bc)).astype(np.int32) if bc else np.zeros(0, np.int32)
+        self._assemble_and_factorise()
+        self._f_sw = None
+
+    # ------------------------------------------------------------------ setup
+    def _node_dofs(self) -> np.ndarray:
+        """(N, 6) mixed-space dof of (ux, uy, uz, thx, thy, thz) per input node, -1 if unused."""
+        g = compat.geometry_dofmap(self.msh)
+        inp = np.asarray(self.msh.geometry.input_global_indices, dtype=np.int64)[g]  # input node per cell slot
+        k = g.shape[1]
+        out = -np.ones((self.n_nodes, 6), dtype=np.int64)
+        for f in range(2):
+            for c in range(3):
+                d = compat.cell_dofs(self.V.sub(f).sub(c).dofmap)[:, :k]  # P2 dofs come first, bubble last
+                out[inp.ravel(), 3 * f + c] = d.ravel()
+        return out
+
+    def _psri_weight(self, thickness: float):
+        """DG0 field alpha = min(1, (t/h)^2), h = cell diameter from the corner nodes.
+
+        Partial selective reduced integration: shear energy = alpha * full rule +
+        (1 - alpha) * reduced rule; thick cells (alpha -> 1) keep the consistent full
+        rule, thin cells the lock-free reduced one (CellDiameter is not lowered for
+        degree-2 geometry, hence the precomputed field)."""
+        g = compat.geometry_dofmap(self.msh)
+        x = self.msh.geometry.x[g[:, : (3 if g.shape[1] == 6 else 4)]]
+        h = np.max([np.linalg.norm(x[:, i] - x[:, j], axis=1)
+                    for i in range(x.shape[1]) for j in range(i)], axis=0)
+        W = compat.dg0_space(self.msh)
+        alpha = fem.Function(W)
+        alpha.x.array[compat.cell_dofs(W.dofmap)[:, 0]] = np.minimum(1.0, float(__import__("os").environ.get("AF","1")) * (thickness / h) ** 2)
+        return alpha
+
+    def _assemble_and_factorise(self):
+        t0 = time.perf_counter()
+        self.K_full = compat.assemble_matrix(self.a)
+        K = self.K_full.copy()
+        K.zeroRowsColumns(self.bc_dofs, 1.0)
+        self.K = K
+        self.timings["assembly"] = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        ksp = PETSc.KSP().create(MPI.COMM_SELF)
+        ksp.setOperators(K)
+        ksp.setType("preonly")
+        pc = ksp.getPC()
+        pc.setType("lu")
+        try:
+            pc.setFactorSolverType("mumps")
+            self.solver_name = "mumps"
+        except PETSc.Error:
+            self.solver_name = "petsc"
+        ksp.setUp()  # numeric factorisation happens here, once
+        self.ksp = ksp
+        self._x, self._b = K.createVecRight(), K.createVecLeft()
+        self.timings["factorisation"] = time.perf_counter() - t0
+
+    # ------------------------------------------------------------------ loads
+    def self_weight_vector(self) -> np.ndarray:
+        """Consistent self-weight load vector (mass_per_area * gravity), assembled once."""
+        if self._f_sw is None:
+            self._f_sw = compat.assemble_vector(self.L_sw)
+        return self._f_sw
+
+    @property
+    def weight(self) -> np.ndarray:
+        """Total self-weight force (3,) [N] = mass_per_area * area * gravity."""
+        return self.area * np.asarray(self.c_mg.value, dtype=float)
+
+    def area_load(self, traction) -> np.ndarray:
+        """Consistent nodal forces (N, 3) [N] of a uniform traction ``traction`` (3,) [Pa].
+
+        Lumps the P2 load onto the nodes (the bubble share goes to the element's nodes
+        in proportion to its corner/edge weights, keeping the resultant exact)."""
+        w = self._nodal_area()
+        return w[:, None] * np.asarray(traction, float)[None, :]
+
+    def _nodal_area(self) -> np.ndarray:
+        if not hasattr(self, "_w_area"):
+            g = self.self_weight_vector()
+            mg = np.asarray(self.c_mg.value, float)
+            c = int(np.argmax(np.abs(mg)))
+            if abs(mg[c]) == 0.0:
+                raise ValueError("area_load needs mass_per_area > 0 and gravity != 0")
+            w = np.zeros(self.n_nodes)
+            ok = self.node_dofs[:, c] >= 0
+            w[ok] = g[self.node_dofs[ok, c]] / mg[c]
+            self._w_area = w * self.area / w.sum()  # bubble share redistributed pro rata
+        return self._w_area
+
+    # ------------------------------------------------------------------ solve
+    def solve(self, nodal_forces=None, self_weight: bool = False) -> ShellSolution:
+        """Displacement and reactions for nodal forces (N, 3) [N] (+ self-weight)."""
+        tm = {}
+        t0 = time.perf_counter()
+        f = self.self_weight_vector().copy() if self_weight else np.zeros(self.n_dofs)
+        if nodal_forces is not None:
+            F = np.asarray(nodal_forces, float).reshape(self.n_nodes, 3)
+            used = self.node_dofs[:, 0] >= 0
+            if np.any(F[~used] != 0.0):
+                raise ValueError("nodal forces on nodes that belong to no cell")
+            np.add.at(f, self.node_dofs[used, :3].ravel(), F[used].ravel())
+        b = f.copy()
+        b[self.bc_dofs] = 0.0
+        self._b.setArray(b)
+        tm["rhs"] = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        self.ksp.solve(self._b, self._x)
+        if self.ksp.getConvergedReason() < 0:
+            raise RuntimeError(f"LU solve failed: reason {self.ksp.getConvergedReason()}")
+        x = self._x.getArray().copy()
+        tm["solve"] = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        r_vec = self.K_full.createVecLeft()
+        self.K_full.mult(self._x, r_vec)
+        r = r_vec.getArray() - f
+        r_vec.destroy()
+        mask = np.zeros(self.n_dofs, bool)
+        mask[self.bc_dofs] = True
+        nd = self.node_dofs
+        used = nd[:, 0] >= 0
+        u, th, R, M = (np.zeros((self.n_nodes, 3)) for _ in range(4))
+        u[used], th[used] = x[nd[used, :3]], x[nd[used, 3:]]
+        rr = np.where(mask, r, 0.0)
+        R[used], M[used] = rr[nd[used, :3]], rr[nd[used, 3:]]
+        tm["reactions"] = time.perf_counter() - t0
+        return ShellSolution(u, R, M, th, tm)
+
+    # ------------------------------------------------------------------ output
+    def write(self, path: str, solution: ShellSolution) -> None:
+        """Write the displacement field (degree 2, on the shell mesh) to ``.xdmf`` or ``.pvd``."""
+        W = compat.vector_p2_space(self.msh)
+        w = fem.Function(W, name="displacement")
+        g = compat.geometry_dofmap(self.msh)
+        inp = np.asarray(self.msh.geometry.input_global_indices, dtype=np.int64)[g]
+        blocks = compat.cell_dofs(W.dofmap)
+        vals = w.x.array.reshape(-1, 3)
+        vals[blocks.ravel()] = solution.u[inp.ravel()]
+        w.x.scatter_forward()
+        compat.write_function(path, self.msh, w)

@@ -1,0 +1,79 @@
+"""Command line: `python -m coupler CASE_DIR` runs a case, `coupler check CASE_DIR`
+validates it, `coupler keys` lists every case key with its unit.
+
+User errors (case file, missing engine, engine failure) print one paragraph and exit
+with 2; results written before the error stay in the results folder.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from . import __version__
+from .errors import UserError
+
+HELP = """\
+Coupled DEM (LIGGGHTS) / FE shell (DOLFINx) simulation of conveyor belts.
+
+  coupler CASE_DIR [--out DIR] [--quiet]   run CASE_DIR/case.toml, results to CASE_DIR/results
+  coupler check CASE_DIR                   validate a case without running any engine
+  coupler keys [KIND]                      list every case key, its unit, range and default
+"""
+
+
+def _parser():
+    p = argparse.ArgumentParser(prog="coupler", description=HELP,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("case_dir", metavar="CASE_DIR", help="folder holding case.toml (or 'check'/'keys')")
+    p.add_argument("rest", nargs="?", help=argparse.SUPPRESS)
+    p.add_argument("--out", metavar="DIR", help="results folder (default CASE_DIR/results)")
+    p.add_argument("--quiet", action="store_true", help="no progress lines (errors still print)")
+    p.add_argument("--version", action="version", version=f"coupler {__version__}")
+    return p
+
+
+def main(argv=None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        if args.case_dir == "check":
+            return _check(args.rest)
+        if args.case_dir == "keys":
+            return _keys(args.rest)
+        if args.rest:
+            raise UserError(f"unexpected argument '{args.rest}'; see coupler --help")
+        from .runner import run_case
+
+        summary = run_case(Path(args.case_dir), Path(args.out) if args.out else None, quiet=args.quiet)
+        print(f"results: {summary['_out']}")
+        return 0
+    except UserError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return exc.exit_code
+    except KeyboardInterrupt:
+        print("interrupted: results written so far are kept", file=sys.stderr)
+        return 130
+
+
+def _check(case_dir) -> int:
+    from .case import load_case
+    from .runner import preflight
+
+    if not case_dir:
+        raise UserError("usage: coupler check CASE_DIR")
+    case = load_case(case_dir)
+    for line in preflight(case):
+        print(line)
+    print(f"{case['_path']}: OK ({case['case']['kind']})")
+    return 0
+
+
+def _keys(kind) -> int:
+    from .case import SECTIONS
+    from .schema import reference
+
+    for k, sections in SECTIONS.items():
+        if kind and k != kind:
+            continue
+        print(f"# case.kind = '{k}'\n{reference(sections)}\n")
+    return 0

@@ -1,0 +1,46 @@
+"""Progress lines for long runs: phase, coupling step, simulated time, elapsed, ETA.
+
+Throttled to one line every few seconds so batch logs stay readable.
+"""
+from __future__ import annotations
+
+import sys
+import time
+
+
+class Progress:
+    def __init__(self, total_work: float, quiet: bool = False, every: float = 5.0, stream=None):
+        self.total = max(total_work, 1e-12)
+        self.done_before = 0.0  # work units finished in earlier phases
+        self.t0 = time.perf_counter()
+        self.quiet, self.every = quiet, every
+        self.last = -1e9
+        self.stream = stream or sys.stderr
+        self.context = ""
+
+    def say(self, text: str):
+        if not self.quiet:
+            print(f"[{self._clock(time.perf_counter() - self.t0)}] {text}", file=self.stream, flush=True)
+
+    def phase_done(self, work: float):
+        self.done_before += work
+
+    def update(self, info: dict, phase_work: float):
+        """`info` from the DEM adapter: phase, done (0..1 of the phase), sim_time, step, atoms."""
+        now = time.perf_counter()
+        if self.quiet or now - self.last < self.every:
+            return
+        self.last = now
+        frac = min(1.0, (self.done_before + info.get("done", 0.0) * phase_work) / self.total)
+        el = now - self.t0
+        eta = el * (1 - frac) / frac if frac > 1e-3 else float("nan")
+        self.say(f"{self.context}{info.get('phase', '')}: step {info.get('step', 0)}, "
+                 f"t_sim = {info.get('sim_time', 0.0):.4f} s, {info.get('atoms', 0)} particles, "
+                 f"{100 * frac:.0f} % done, ETA {self._clock(eta)}")
+
+    @staticmethod
+    def _clock(s: float) -> str:
+        if s != s:
+            return "--:--"
+        s = int(s)
+        return f"{s // 3600:d}:{s % 3600 // 60:02d}:{s % 60:02d}"

@@ -1,0 +1,4 @@
+"""One module per scene kind (case.kind): builds meshes, DEM scene, FE model, metrics."""
+from . import plate_validation
+
+SCENES = {"plate_validation": plate_validation.run}

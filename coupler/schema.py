@@ -1,0 +1,121 @@
+"""A small declarative schema for TOML case files: typed keys, units, ranges, defaults.
+
+Every key is described once (type, unit, range, doc); validation collects nothing
+silently: the first wrong key raises a CaseError naming file, key, value and what is
+allowed. The same descriptions print the key reference (`coupler --keys`).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from .errors import CaseError
+
+REQUIRED = object()
+
+
+@dataclass(frozen=True)
+class Key:
+    type: type | tuple  # float, int, str, bool, list
+    doc: str
+    default: Any = REQUIRED
+    unit: str = ""  # SI unit, '' for dimensionless
+    min: float | None = None  # inclusive
+    max: float | None = None  # inclusive
+    gt: float | None = None  # exclusive lower bound
+    choices: tuple | None = None
+    item: type | None = None  # element type of a list
+
+    def allowed(self) -> str:
+        t = {float: "a number", int: "an integer", str: "a string", bool: "true or false",
+             list: "a list"}.get(self.type, str(self.type))
+        if self.type is list and self.item:
+            t = f"a list of {self.item.__name__}"
+        parts = [t]
+        if self.choices:
+            parts.append("one of " + ", ".join(repr(c) for c in self.choices))
+        if self.gt is not None:
+            parts.append(f"> {self.gt:g}")
+        if self.min is not None:
+            parts.append(f">= {self.min:g}")
+        if self.max is not None:
+            parts.append(f"<= {self.max:g}")
+        if self.unit:
+            parts.append(f"in {self.unit}")
+        return ", ".join(parts)
+
+
+@dataclass
+class Section:
+    doc: str
+    keys: dict[str, Key] = field(default_factory=dict)
+    required: bool = True
+
+
+def _check_value(path, name, key: Key, value):
+    if key.type is float and isinstance(value, int) and not isinstance(value, bool):
+        value = float(value)
+    ok = isinstance(value, key.type) and not (key.type in (int, float) and isinstance(value, bool))
+    if not ok:
+        raise CaseError(path, name, value, key.allowed(), f"the wrong type ({type(value).__name__})")
+    if key.type is list:
+        for v in value:
+            if key.item is float and isinstance(v, int):
+                continue
+            if key.item and not isinstance(v, key.item):
+                raise CaseError(path, name, value, key.allowed())
+            if key.choices and v not in key.choices:
+                raise CaseError(path, name, value, key.allowed())
+        return [float(v) for v in value] if key.item is float else list(value)
+    if key.choices and value not in key.choices:
+        raise CaseError(path, name, value, key.allowed())
+    if key.type in (int, float):
+        if (key.min is not None and value < key.min) or (key.max is not None and value > key.max) \
+                or (key.gt is not None and value <= key.gt) or value != value:
+            raise CaseError(path, name, value, key.allowed(), f"value {value!r} out of its range")
+    return value
+
+
+def validate(path, data: dict, sections: dict[str, Section]) -> dict:
+    """Return a dict of sections with defaults filled in, or raise CaseError."""
+    out = {}
+    for sname in data:
+        if sname not in sections:
+            raise CaseError(path, sname, data[sname], "sections " + ", ".join(f"[{s}]" for s in sections),
+                            "an unknown section")
+    for sname, sec in sections.items():
+        given = data.get(sname)
+        if given is None:
+            if sec.required and any(k.default is REQUIRED for k in sec.keys.values()):
+                missing = next(k for k, v in sec.keys.items() if v.default is REQUIRED)
+                raise CaseError(path, f"{sname}.{missing}", None, sec.keys[missing].allowed(),
+                                "no value (the section is missing)")
+            given = {}
+        if not isinstance(given, dict):
+            raise CaseError(path, sname, given, "a table [" + sname + "]", "the wrong type")
+        for k in given:
+            if k not in sec.keys:
+                raise CaseError(path, f"{sname}.{k}", given[k], "keys " + ", ".join(sec.keys),
+                                "an unknown key")
+        vals = {}
+        for k, key in sec.keys.items():
+            name = f"{sname}.{k}"
+            if k in given:
+                vals[k] = _check_value(path, name, key, given[k])
+            elif key.default is REQUIRED:
+                raise CaseError(path, name, None, key.allowed(), "no value (it is required)")
+            else:
+                vals[k] = key.default
+        out[sname] = vals
+    return out
+
+
+def reference(sections: dict[str, Section]) -> str:
+    """Plain-text key reference for --help-style output and the docs."""
+    lines = []
+    for sname, sec in sections.items():
+        lines.append(f"[{sname}]  {sec.doc}")
+        for k, key in sec.keys.items():
+            d = "required" if key.default is REQUIRED else f"default {key.default!r}"
+            lines.append(f"  {k}: {key.doc} ({key.allowed()}; {d})")
+    return "\n".join(lines)

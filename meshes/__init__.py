@@ -1,0 +1,1 @@
+"""Geometry, FE meshes and the STL/VTK exchange files (numpy only, plus gmsh/meshio)."""

@@ -1,0 +1,31 @@
+#!/bin/sh
+# One set-up for every entry point (make run, make test, .ci/run, docker/Dockerfile):
+# installs what is missing, and is a no-op of a few seconds when everything is there.
+set -eu
+HERE=$(cd "$(dirname "$0")" && pwd)
+VENV=${COUPLER_VENV:-$HERE/.venv}
+PKGS="python3-dolfinx liggghts python3-gmsh python3-meshio python3-mpi4py openmpi-bin \
+python3-venv python3-pip python3-setuptools python3-pytest python3-matplotlib"
+
+missing=""
+for p in $PKGS; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"
+done
+if [ -n "$missing" ]; then
+    echo "setup: installing Debian packages:$missing"
+    SUDO=""; [ "$(id -u)" = 0 ] || SUDO=sudo
+    $SUDO env DEBIAN_FRONTEND=noninteractive apt-get update -qq
+    $SUDO env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $missing
+fi
+
+# Debian's DOLFINx belongs to /usr/bin/python3, so the venv must be made from it.
+if [ ! -x "$VENV/bin/python" ]; then
+    echo "setup: creating virtual environment $VENV"
+    /usr/bin/python3 -m venv --system-site-packages "$VENV"
+fi
+stamp="$VENV/.coupler-installed"
+if [ ! -f "$stamp" ] || [ "$HERE/pyproject.toml" -nt "$stamp" ]; then
+    echo "setup: installing the project into $VENV"
+    "$VENV/bin/python" -m pip install -q --no-deps --no-build-isolation --no-index -e "$HERE"
+    touch "$stamp"
+fi

@@ -1,0 +1,66 @@
+"""Bad case files stop with one clear paragraph (file, key, value, allowed), exit code 2,
+no traceback, before any engine starts."""
+import re
+import shutil
+
+import pytest
+
+from conftest import ROOT
+
+QUICK = ROOT / "cases" / "beam_validation_quick" / "case.toml"
+
+
+def make_case(tmp_path, edit):
+    text = QUICK.read_text()
+    new = edit(text)
+    assert new != text, "the edit must change the case"
+    d = tmp_path / "case"
+    d.mkdir()
+    (d / "case.toml").write_text(new)
+    return d
+
+
+def assert_user_error(res, *needles):
+    assert res.returncode == 2, res.stdout + res.stderr
+    assert "Traceback" not in res.stderr
+    msg = res.stderr.strip()
+    assert msg.startswith("error:")
+    for n in needles:
+        assert n in msg, f"{n!r} not in: {msg}"
+
+
+def test_good_case_checks_ok(cli):
+    res = cli("check", QUICK.parent)
+    assert res.returncode == 0, res.stderr
+    assert "Rayleigh" in res.stdout and "OK" in res.stdout
+
+
+@pytest.mark.parametrize("edit, needles", [
+    (lambda t: t.replace("[plate]\n", "[plate]\nlenght = 0.4\n"), ["plate.lenght", "unknown key", "length"]),
+    (lambda t: re.sub(r"\nthickness = .*\n", "\n", t, count=1), ["plate.thickness", "required"]),
+    (lambda t: t.replace("radius = 0.006", 'radius = "six mm"'), ["particles.radius", "wrong type", "a number"]),
+    (lambda t: t.replace("density = 2650.0", "density = -2650.0"), ["particles.density", "-2650", "> 0"]),
+    (lambda t: t.replace("element_size = 0.02", "element_size = 0.5"), ["plate.element_size", "larger than the plate"]),
+    (lambda t: t.replace('method = "paper"', 'method = "magic"'), ["transfer.method", "'consistent'"]),
+    (lambda t: t.replace("timestep = 4.0e-5", "timestep = 4.0e-4"), ["dem.timestep", "Rayleigh"]),
+    (lambda t: t.replace("[dem]\n", '[dem]\nexecutable = "liggghts-not-installed"\n'),
+     ["liggghts-not-installed", "dem.executable", "apt-get install liggghts"]),
+])
+def test_bad_case_is_a_clear_error(tmp_path, cli, edit, needles):
+    d = make_case(tmp_path, edit)
+    res = cli("check", d)
+    assert_user_error(res, str(d / "case.toml"), *needles)
+    # Running (not only checking) fails the same way, before any engine starts.
+    res = cli(d, "--quiet")
+    assert_user_error(res, *needles)
+    assert not (d / "results" / "dem").exists()
+
+
+def test_missing_case_folder(tmp_path, cli):
+    res = cli(tmp_path / "nope")
+    assert_user_error(res, "nope", "no such folder")
+
+
+def test_toml_syntax_error(tmp_path, cli):
+    d = make_case(tmp_path, lambda t: t.replace("[plate]", "[plate"))
+    assert_user_error(cli("check", d), "syntax")

@@ -237,7 +237,7 @@ class ShellModel:
                     for i in range(x.shape[1]) for j in range(i)], axis=0)
         W = compat.dg0_space(self.msh)
         alpha = fem.Function(W)
-        alpha.x.array[compat.cell_dofs(W.dofmap)[:, 0]] = np.minimum(1.0, float(__import__("os").environ.get("AF","1")) * (thickness / h) ** 2)
+        alpha.x.array[compat.cell_dofs(W.dofmap)[:, 0]] = np.minimum(1.0, (thickness / h) ** 2)
         return alpha
 
     def _assemble_and_factorise(self):

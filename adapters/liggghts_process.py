@@ -30,7 +30,7 @@ def find_executable(executable: str) -> str | None:
 class LiggghtsProcess:
     def __init__(self, workdir: Path, executable: str = "liggghts", ranks: int = 1,
                  on_line: Callable[[str], None] | None = None, where: str = "dem.executable"):
-        self.workdir = Path(workdir)
+        self.workdir = Path(workdir).resolve()
         self.inputs = self.workdir / "inputs"
         self.inputs.mkdir(parents=True, exist_ok=True)
         self.log = self.workdir / "log.liggghts"
@@ -42,7 +42,9 @@ class LiggghtsProcess:
             raise EngineError("LIGGGHTS", f"the binary '{executable}' ({where} in case.toml) was not found "
                               "on PATH. Install it with 'apt-get install liggghts' (or run ./setup.sh), "
                               "or set dem.executable to the full path of a LIGGGHTS 3.8 binary.")
-        cmd = [exe, "-log", str(self.log), "-echo", "none"]
+        # LIGGGHTS block-buffers a piped stdout: line-buffer it so markers arrive on time.
+        stdbuf = shutil.which("stdbuf")
+        cmd = ([stdbuf, "-oL"] if stdbuf else []) + [exe, "-log", str(self.log), "-echo", "none"]
         if ranks > 1:
             mpirun = shutil.which("mpirun")
             if mpirun is None:

@@ -32,6 +32,7 @@ class DemScene:
     fill_fraction: float = 0.3
     seed: int = 15485863
     extra_commands: list = field(default_factory=list)
+    periodic: tuple = (False, False, False)  # periodic axes: box bounds are the period
 
 
 def rayleigh_time(radius: float, density: float, youngs: float, poisson: float) -> float:
@@ -54,7 +55,7 @@ def header(scene: DemScene) -> list[str]:
         "# scene: particles (type 1), walls (type 2), belt (type 3); SI units",
         "atom_style granular",
         "atom_modify map array",
-        "boundary f f f",
+        "boundary " + " ".join("p" if p else "f" for p in scene.periodic),
         "newton off",
         "communicate single vel yes",
         "units si",
@@ -78,7 +79,7 @@ def header(scene: DemScene) -> list[str]:
         "fix ts all check/timestep/gran 1000 0.2 0.2",
         "compute rke all erotate/sphere",
         # Lost particles mean a broken scene (a closed container loses none): let LIGGGHTS stop.
-        "thermo_style custom step atoms ke c_rke f_ts[1]",
+        "thermo_style custom step atoms ke c_rke",
         "thermo_modify lost error norm no",
     ]
     return lines

@@ -38,6 +38,9 @@ PARTICLES = Section("The bulk material (monodisperse spheres).", {
     "poisson_ratio": Key(float, "particle Poisson's ratio", min=0.0, max=0.49),
     "restitution": Key(float, "coefficient of restitution", gt=0.0, max=1.0),
     "friction": Key(float, "particle-particle and particle-belt sliding friction", min=0.0, max=2.0),
+    "container": Key(str, "how the bed is held: 'periodic' in x and y (no walls: a statistically uniform "
+                     "bed, as an area load needs) or 'walls' (four frictional side walls)", default="periodic",
+                     choices=("periodic", "walls")),
     "wall_friction": Key(float, "friction against the containing side walls", default=0.0,
                          min=0.0, max=2.0),
     "fill_height": Key(float, "height of the region the particles are poured from", unit="m", gt=0.0),

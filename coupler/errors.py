@@ -31,3 +31,7 @@ class EngineError(UserError):
 
 class StabilityError(UserError):
     """The coupled run left its safe range (lost particles, diverging iteration)."""
+
+
+class MeshError(UserError):
+    """A mesh LIGGGHTS would silently alter (degenerate, duplicate, outside the box)."""

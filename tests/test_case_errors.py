@@ -38,11 +38,11 @@ def test_good_case_checks_ok(cli):
 @pytest.mark.parametrize("edit, needles", [
     (lambda t: t.replace("[plate]\n", "[plate]\nlenght = 0.4\n"), ["plate.lenght", "unknown key", "length"]),
     (lambda t: re.sub(r"\nthickness = .*\n", "\n", t, count=1), ["plate.thickness", "required"]),
-    (lambda t: t.replace("radius = 0.006", 'radius = "six mm"'), ["particles.radius", "wrong type", "a number"]),
+    (lambda t: t.replace("radius = 0.004", 'radius = "six mm"'), ["particles.radius", "wrong type", "a number"]),
     (lambda t: t.replace("density = 2650.0", "density = -2650.0"), ["particles.density", "-2650", "> 0"]),
     (lambda t: t.replace("element_size = 0.02", "element_size = 0.5"), ["plate.element_size", "larger than the plate"]),
     (lambda t: t.replace('method = "paper"', 'method = "magic"'), ["transfer.method", "'consistent'"]),
-    (lambda t: t.replace("timestep = 4.0e-5", "timestep = 4.0e-4"), ["dem.timestep", "Rayleigh"]),
+    (lambda t: re.sub(r"\ntimestep = \S+", "\ntimestep = 6.0e-4", t), ["dem.timestep", "Rayleigh"]),
     (lambda t: t.replace("[dem]\n", '[dem]\nexecutable = "liggghts-not-installed"\n'),
      ["liggghts-not-installed", "dem.executable", "apt-get install liggghts"]),
 ])

@@ -16,12 +16,13 @@ import numpy as np
 
 from adapters.liggghts_adapter import LiggghtsDEM
 from adapters.liggghts_scripts import DemMaterial, DemScene, rayleigh_time
-from meshes.facets import facets_from_mesh, validate_facets
+from meshes.facets import FacetError, facets_from_mesh, validate_facets
 from meshes.plate_geometry import plate_mesh
 from meshes.stl import write_facet_map, write_stl
 
 from .. import transfer
 from ..coupling import convergence, jumps, relaxation
+from ..errors import MeshError
 from ..progress import Progress
 from ..results import plot_lines, write_csv, write_summary
 from ..timing import Timers
@@ -44,12 +45,15 @@ def _dem_scene(case) -> DemScene:
     L, W, r = p["length"], p["width"], m["radius"]
     sag = max(0.05 * L, 10 * r)
     top = 2 * r + m["fill_height"] + 5 * r
-    box = np.array([[-3 * r, L + 3 * r], [-3 * r, W + 3 * r], [-sag, top]])
+    periodic = m["container"] == "periodic"
+    pad = 0.0 if periodic else 3 * r
+    box = np.array([[-pad, L + pad], [-pad, W + pad], [-sag, top]])
     fill = np.array([[0.0, L], [0.0, W], [p["thickness"] / 2 + 2 * r, p["thickness"] / 2 + 2 * r + m["fill_height"]]])
     mat = DemMaterial(r, m["density"], m["youngs_modulus"], m["poisson_ratio"], m["restitution"],
                       m["friction"], m["wall_friction"])
-    planes = [("xplane", 0.0), ("xplane", L), ("yplane", 0.0), ("yplane", W)]
+    planes = [] if periodic else [("xplane", 0.0), ("xplane", L), ("yplane", 0.0), ("yplane", W)]
     return DemScene(box, mat, d["timestep"], side_planes=planes, fill_region=fill,
+                    periodic=(periodic, periodic, False),
                     fill_fraction=m["fill_fraction"], seed=m["seed"],
                     extra_commands=list(d.get("extra_commands", [])))
 
@@ -78,7 +82,7 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False) -> None:
         for ct in p["cell_types"]:
             meshes[ct] = plate_mesh(L, W, p["element_size"], ct)
             facets[ct] = facets_from_mesh(meshes[ct], split=tr["split"], offset=h / 2)
-            validate_facets(facets[ct], box=scene.box)
+            _validate(facets[ct], scene.box, path_hint=ct)
             stls[ct] = _write_belt(out, ct, 0, facets[ct])
 
     material = ShellMaterial.isotropic(p["youngs_modulus"], p["poisson_ratio"], h, mass_per_area=0.0)
@@ -121,6 +125,22 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False) -> None:
         _plot(out, case, summary)
 
 
+def _keep_in_period(fac, scene):
+    """A periodic DEM box is the plate itself: in-plane shell displacements (nm, from
+    friction) would push edge vertices out of it, so they are clipped to the period."""
+    for ax, per in enumerate(scene.periodic):
+        if per:
+            np.clip(fac.vertices[:, :, ax], scene.box[ax, 0], scene.box[ax, 1], out=fac.vertices[:, :, ax])
+    return fac
+
+
+def _validate(fac, box, path_hint):
+    try:
+        validate_facets(fac, box=box)
+    except FacetError as exc:
+        raise MeshError(f"the belt STL for {path_hint} would be altered by LIGGGHTS: {exc}") from None
+
+
 def _phase_work(info, d):
     ph = info.get("phase", "")
     return d["settle_time"] if ph == "settle" else d["average_time"]
@@ -134,6 +154,8 @@ def _write_belt(out, ct, k, fac):
 
 
 def _supports(mesh, L):
+    from adapters.dolfinx_shell import Support
+
     x = mesh.nodes[:, 0]
     tol = 1e-9 * L
     left = np.flatnonzero(np.abs(x) < tol)
@@ -178,8 +200,9 @@ def _couple(case, out, ct, mesh, fac, model, dem, timers, prog) -> dict:
         for stage in jumps.stages(u, u_new, r, d["max_jump"]):
             n_swaps += 1
             with timers.phase("io"):
-                f2 = facets_from_mesh(mesh.displaced(stage), split=tr["split"], offset=h / 2)
-                validate_facets(f2, box=dem.scene.box)
+                f2 = _keep_in_period(facets_from_mesh(mesh.displaced(stage), split=tr["split"], offset=h / 2),
+                                     dem.scene)
+                _validate(f2, dem.scene.box, path_hint=f"{ct} iteration {it}")
                 path = _write_belt(out, ct, n_swaps, f2)
             with timers.phase("dem"):
                 dem.swap(path.name, nf, relax=d["relax_time"] / max(1, n_swaps), label=f"{ct} swap")
@@ -206,24 +229,25 @@ def _compare(case, out, ct, mesh, fac, model, res, timers) -> dict:
     with timers.phase("fe"):
         u_uni = model.solve(fn_uni).u
     w_dem, w_uni = -u_dem[:, 2], -u_uni[:, 2]
-    xs = mesh.nodes[:, 0]
-    line = np.flatnonzero(np.abs(mesh.nodes[:, 1] - W / 2) < 0.26 * p["element_size"])
-    # The node row nearest the centre line.
-    yrow = mesh.nodes[line, 1]
-    line = line[np.abs(yrow - yrow[np.argmin(np.abs(yrow - W / 2))]) < 1e-9]
-    line = line[np.argsort(xs[line])]
-    cf = closed_form(xs[line], case)(-pressure)
+    # With poisson_ratio = 0 the plate is a beam: its deflection line is the width average
+    # at each x. Its maximum is the metric; the pointwise plate maximum is reported too, but
+    # it is biased upward by the max over the width of the bed's random load pattern.
+    xg, wl_dem, wl_uni = _width_average(mesh.nodes[:, 0], w_dem, w_uni)
+    cf = closed_form(xg, case)(-pressure)
     w_cf_max = float(closed_form(np.array([L / 2]), case)(-pressure)[0])
     out_res = {"total_force_N": total, "mean_pressure_Pa": -pressure, "samples": ff.n_samples,
-               "w_max_dem_m": float(w_dem.max()), "w_max_uniform_m": float(w_uni.max()),
+               "w_max_dem_m": float(wl_dem.max()), "w_max_uniform_m": float(wl_uni.max()),
                "w_max_closed_form_m": w_cf_max,
-               "error_max_deflection": abs(w_dem.max() - w_uni.max()) / w_uni.max(),
-               "error_vs_closed_form": abs(w_dem.max() - w_cf_max) / w_cf_max,
-               "fe_uniform_vs_closed_form": abs(w_uni.max() - w_cf_max) / w_cf_max,
+               "error_max_deflection": abs(wl_dem.max() - wl_uni.max()) / wl_uni.max(),
+               "error_vs_closed_form": abs(wl_dem.max() - w_cf_max) / w_cf_max,
+               "fe_uniform_vs_closed_form": abs(wl_uni.max() - w_cf_max) / w_cf_max,
+               "plate_pointwise_w_max_dem_m": float(w_dem.max()),
+               "plate_pointwise_w_max_uniform_m": float(w_uni.max()),
+               "plate_pointwise_error": abs(w_dem.max() - w_uni.max()) / w_uni.max(),
                "n_nodes": len(mesh.nodes), "n_cells": mesh.n_cells, "n_facets": len(fac.parent),
                "fe_dofs": getattr(model, "n_dofs", None), "method": tr["method"]}
-    cols = {"x": xs[line], "w_dem": w_dem[line], "w_uniform": w_uni[line], "w_closed_form": cf}
-    methods = {tr["method"]: float(w_dem.max())}
+    cols = {"x": xg, "w_dem": wl_dem, "w_uniform": wl_uni, "w_closed_form": cf}
+    methods = {tr["method"]: float(wl_dem.max())}
     for mth in tr["compare"]:
         if mth in methods or mth == "contact":
             continue
@@ -231,9 +255,9 @@ def _compare(case, out, ct, mesh, fac, model, res, timers) -> dict:
             fn_m = transfer.nodal_forces(mesh, fac, ff.mean, method=mth)
         with timers.phase("fe"):
             w_m = -model.solve(fn_m).u[:, 2]
-        methods[mth] = float(w_m.max())
-        cols[f"w_{mth}"] = w_m[line]
-    out_res["methods"] = {k: {"w_max_m": v, "error_max_deflection": abs(v - w_uni.max()) / w_uni.max()}
+        methods[mth] = float(_width_average(mesh.nodes[:, 0], w_m)[1].max())
+        cols[f"w_{mth}"] = _width_average(mesh.nodes[:, 0], w_m)[1]
+    out_res["methods"] = {k: {"w_max_m": v, "error_max_deflection": abs(v - wl_uni.max()) / wl_uni.max()}
                           for k, v in methods.items()}
     with timers.phase("io"):
         write_csv(out / f"deflection_{ct}.csv", cols, {k: "m" for k in cols})
@@ -241,6 +265,15 @@ def _compare(case, out, ct, mesh, fac, model, res, timers) -> dict:
             model.write(out / f"belt_{ct}.xdmf", res["_sol"])
     out_res["_line"] = cols
     return out_res
+
+
+def _width_average(x, *fields):
+    """Mean of each nodal field over the nodes of every x-column of the mesh."""
+    key = np.round(x / (1e-9 + np.ptp(x)) * 1e7).astype(np.int64)
+    uniq, inv = np.unique(key, return_inverse=True)
+    count = np.bincount(inv)
+    xs = np.bincount(inv, weights=x) / count
+    return (xs, *[np.bincount(inv, weights=f) / count for f in fields])
 
 
 def _plot(out, case, summary):

@@ -35,7 +35,8 @@ def concat(parts, n_nodes: int, n_sources: int) -> TransferOperator:
         z = np.zeros(0, dtype=np.int64)
         return TransferOperator(z, z, np.zeros(0), n_nodes, n_sources)
     node, source, weight = (np.concatenate(a) for a in zip(*parts))
-    return TransferOperator(node.astype(np.int64), source.astype(np.int64), weight, n_nodes, n_sources)
+    return TransferOperator(node.astype(np.int64, copy=False), source.astype(np.int64, copy=False), weight,
+                            n_nodes, n_sources)
 
 
 def block_selection(mesh, parent: np.ndarray):

@@ -16,19 +16,22 @@ sum to -2/12 and the mid-side ones to 2/3; and the sub-area weights "match" the 
 integrating eq. 2.11 on the distorted planar element). We take:
 
 - S = x(0, 0), the image of the reference centre (the bimedian intersection of a
-  straight-sided quad, node 8 of a quad9). With this S, and only with it (not with the area
-  centroid), *both* families of sub-areas below have opposite pairs summing to A/2;
-- corner sub-area A(k): the quadrilateral (v_k, m_next, S, m_prev);
-- mid-side sub-area T(m): the quadrilateral (S, v_a, m, v_b) of the edge's two corners;
-  for straight sides that is the triangle (S, v_a, v_b);
-- weights, linear in the area fractions, fitted so that they equal eq. 2.11 exactly
-  (W_k = integral N_k dA / A) for every planar straight-sided (bilinear) quad:
-      quad8:  W_corner = -5/36 + (2/9) A(k)/A_c,  W_mid = 1/6 + (2/3) T(m)/A_t
-      quad9:  W_corner = -1/36 + (2/9) A(k)/A_c,  W_mid = -1/18 + (2/3) T(m)/A_t, W_centre = 4/9
-  with A_c = sum of A(k), A_t = sum of T(m) (both = A for planar elements; normalising by
-  each family's own sum keeps sum W = 1 exactly on warped ones).
-  Check: undistorted A(k)/A = T(m)/A = 1/4 gives -1/12, 1/3 and 1/36, 1/9; opposite pairs
-  give -2/12 and 2/3, the paper's statement.
+  straight-sided quad, node 8 of a quad9);
+- sub-area A(k) of corner k: the quadrilateral (v_k, m_next, S, m_prev), i.e. S joined to
+  the mid-side nodes. For a straight-sided quad it is exactly the image of the reference
+  quadrant (iso-lines of a bilinear map are straight) and opposite pairs sum to A/2 for any
+  S, the paper's statement; a mid-side node uses the half element on its side,
+  H(m) = A(a) + A(b) of its edge's corners;
+- weights linear in the area fractions, fitted so that they equal eq. 2.11 exactly
+  (W_k = integral N_k dA / A, uniform load) on every planar straight-sided quad, where the
+  Jacobian is linear in (xi, eta) and the quadrant areas carry its two slopes:
+      quad8:  W_corner = -5/36 + (2/9) A(k)/A,  W_mid = 1/9 + (4/9) H(m)/A
+      quad9:  W_corner = -1/36 + (2/9) A(k)/A,  W_mid = -1/9 + (4/9) H(m)/A,  W_centre = 4/9
+  with A = sum of the A(k) (so sum W = 1 exactly on any shape).
+  Check: undistorted A(k)/A = 1/4, H/A = 1/2 give -1/12, 1/3 and 1/36, 1/9, 4/9; opposite
+  corners sum to -2/12 and opposite mid-sides to 2/3 on any shape, the paper's statement.
+  (A triangle (S, v_a, v_b) per mid-side, a natural reading of Figure 3, is *not* exact:
+  the reference diagonals map to curves; tested, it is off by several per cent.)
 - sub-areas are signed, measured along the element normal at S, so warped ("wrapped") and
   curved elements use the same relations "automatically as an approximation".
 
@@ -45,8 +48,8 @@ from .linear_map import TransferOperator, block_selection, check_parents, concat
 from .shape_functions import shape, shape_grad
 
 _COEF = {  # (corner const, corner slope, mid const, mid slope, centre)
-    "quad8": (-5 / 36, 2 / 9, 1 / 6, 2 / 3, None),
-    "quad9": (-1 / 36, 2 / 9, -1 / 18, 2 / 3, 4 / 9),
+    "quad8": (-5 / 36, 2 / 9, 1 / 9, 4 / 9, None),
+    "quad9": (-1 / 36, 2 / 9, -1 / 9, 4 / 9, 4 / 9),
 }
 
 
@@ -67,10 +70,11 @@ def weight_factors(cell_type: str, X: np.ndarray) -> np.ndarray:
         return 0.5 * np.einsum("md,md->m", np.cross(b - a, c - a), n)
 
     Ak = np.stack([tri(v[:, i], m[:, i], S) + tri(v[:, i], S, m[:, (i - 1) % 4]) for i in range(4)], 1)
-    Tm = np.stack([tri(S, v[:, i], m[:, i]) + tri(S, m[:, i], v[:, (i + 1) % 4]) for i in range(4)], 1)
+    A = Ak.sum(1, keepdims=True)
+    H = Ak + np.roll(Ak, -1, axis=1)  # mid-side i sits between corners i and i+1
     W = np.empty((M, X.shape[1]))
-    W[:, :4] = c0 + c1 * Ak / Ak.sum(1, keepdims=True)
-    W[:, 4:8] = m0 + m1 * Tm / Tm.sum(1, keepdims=True)
+    W[:, :4] = c0 + c1 * Ak / A
+    W[:, 4:8] = m0 + m1 * H / A
     if cc is not None:
         W[:, 8] = cc
     return W

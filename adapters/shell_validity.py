@@ -1,0 +1,55 @@
+"""Where the linearised, pre-tensioned shell stops being within 1 % (numpy only, SI units).
+
+The shell is linearised about the flat/troughed pre-tensioned shape: sag w solves
+T w'' = -q with the constant prestress T (string part), i.e. w_mid = q a^2 / (8 T).
+The geometrically exact answer for a dead tension (take-up) and a load q per unit
+length of belt is the elastic catenary; belt stretch does not change the tension under a
+dead take-up load, so the catenary is the exact reference (bending makes the span
+stiffer and the sag smaller, which only reduces the nonlinear share).
+
+With H the constant horizontal tension component and beta = q a / (2 H):
+T_idler = H cosh(beta), T_mid = H, sag = (H / q) (cosh(beta) - 1).
+Series: sag / sag_lin - 1 = 7/12 beta^2 (T taken at the idlers) or 1/12 beta^2 (T taken
+at mid-span), beta ~ 4 s with the sag ratio s = sag/a. So the linearised model is within
+1 %: for sag ratios s <= 3.3 % if T is the belt tension at the idlers (take-up tension),
+and s <= 8.7 % if T is the mid-span tension (the catenary of belt-physics.md).
+"""
+from __future__ import annotations
+
+import math
+
+
+def catenary_sag(q: float, a: float, T: float, tension_at: str = "idler") -> float:
+    """Exact mid-span sag [m] of a span ``a`` [m] under ``q`` [N/m] per belt length, tension T [N]."""
+    if tension_at == "mid":
+        H = T
+    elif tension_at == "idler":
+        # T = H cosh(q a / 2H): fixed point iteration converges fast for beta < 1
+        H = T
+        for _ in range(200):
+            H_new = T / math.cosh(q * a / (2.0 * H))
+            if abs(H_new - H) < 1e-15 * T:
+                break
+            H = H_new
+    else:
+        raise ValueError("tension_at is 'idler' or 'mid'")
+    return H / q * (math.cosh(q * a / (2.0 * H)) - 1.0)
+
+
+def linearisation_error(sag_ratio: float, tension_at: str = "idler") -> float:
+    """Relative error sag_lin / sag_exact - 1 of the linearised model at sag ratio q a/(8 T)."""
+    a, q = 1.0, 1.0
+    T = q * a / (8.0 * sag_ratio)
+    return (q * a * a / (8.0 * T)) / catenary_sag(q, a, T, tension_at) - 1.0
+
+
+def sag_ratio_limit(tol: float = 0.01, tension_at: str = "idler") -> float:
+    """Largest linearised sag ratio with |linearisation_error| <= tol (bisection)."""
+    lo, hi = 1e-6, 0.2
+    for _ in range(100):
+        mid = 0.5 * (lo + hi)
+        if abs(linearisation_error(mid, tension_at)) <= tol:
+            lo = mid
+        else:
+            hi = mid
+    return lo

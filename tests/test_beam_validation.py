@@ -1,0 +1,70 @@
+"""The seed's numerical validation end to end with real LIGGGHTS and DOLFINx
+(cases/beam_validation_quick: the reduced variant of cases/beam_validation)."""
+import json
+import shutil
+
+import pytest
+
+from conftest import ROOT
+
+CASE = ROOT / "cases" / "beam_validation_quick"
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    from conftest import run_cli
+
+    out = tmp_path_factory.mktemp("beam") / "results"
+    res = run_cli(CASE, "--out", out, timeout=1200)
+    assert res.returncode == 0, res.stderr[-3000:]
+    return out, json.loads((out / "summary.json").read_text()), res
+
+
+def test_deflection_error_within_one_percent(run):
+    out, s, _ = run
+    assert s["status"] == "done"
+    for ct in ("triangle6", "quad9"):
+        e = s["element_types"][ct]
+        # The seed's claim and the issue's target: <= 1 % on the max (beam-line) deflection
+        # against the same FE model under the uniform pressure of the same total force.
+        assert e["error_max_deflection"] <= 0.01, (ct, e["error_max_deflection"])
+        # The FE model itself against Timoshenko beam theory (poisson_ratio = 0 makes it exact):
+        # discretisation error of quadratic elements at 20 x 10 elements, well under 1 %.
+        assert e["fe_uniform_vs_closed_form"] <= 0.01, (ct, e["fe_uniform_vs_closed_form"])
+        # The bed's weight is carried by the plate: mean pressure within 2 % of a 5 cm bed's
+        # rho_bulk g H estimate is too loose to mean much, so check the DEM total directly:
+        assert e["total_force_N"][2] < 0 and abs(e["total_force_N"][0]) < 0.01 * abs(e["total_force_N"][2])
+
+
+def test_result_files(run):
+    out, s, res = run
+    for ct in ("triangle6", "quad9"):
+        assert (out / f"deflection_{ct}.csv").stat().st_size > 100
+        assert (out / f"deflection_{ct}.png").stat().st_size > 10000
+        assert (out / f"belt_{ct}.xdmf").exists()
+    assert (out / "dem" / "replay.in").exists() and (out / "dem" / "inputs" / "001_setup.in").exists()
+    w = s["wall_time_s"]
+    for phase in ("dem", "fe", "transfer", "io", "total"):
+        assert w[phase] >= 0
+    assert w["dem"] + w["fe"] <= w["total"]
+    assert s["engines"]["dolfinx"] and s["engines"]["liggghts"]
+    assert 0 < s["dem"]["timestep_over_rayleigh"] <= 0.2
+    # Progress lines: phase, simulated time, ETA.
+    assert "t_sim" in res.stderr and "ETA" in res.stderr
+
+
+def test_broken_dem_input_keeps_results(tmp_path, cli):
+    case = tmp_path / "case"
+    case.mkdir()
+    text = (CASE / "case.toml").read_text().replace("[dem]\n", '[dem]\nextra_commands = ["fix broken all no/such/style"]\n')
+    (case / "case.toml").write_text(text)
+    res = cli(case)
+    assert res.returncode == 2
+    assert "Traceback" not in res.stderr
+    assert "ERROR" in res.stderr and "no/such/style" in res.stderr  # the LIGGGHTS log tail
+    assert "001_setup.in" in res.stderr  # the input that failed
+    out = case / "results"
+    s = json.loads((out / "summary.json").read_text())
+    assert s["status"] == "failed" and "no/such/style" in s["error"]
+    assert (out / "dem" / "inputs" / "001_setup.in").exists()
+    assert list((out / "dem").glob("belt_*_000.stl"))

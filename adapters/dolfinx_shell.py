@@ -98,14 +98,45 @@ class ShellMaterial:
 
 @dataclass
 class Support:
-    """Constrain translation ``components`` (0, 1, 2 = global x, y, z) and rotation
-    components ``rotations`` (about global x, y, z) of the input ``nodes`` to zero."""
+    """Homogeneous constraints on the input ``nodes``.
+
+    * ``components``: global translation components (0, 1, 2 = x, y, z) fixed to zero
+      (default (0, 1, 2); default () when ``direction`` is given);
+    * ``rotations``: rotation components (about global x, y, z) fixed to zero;
+    * ``direction``: unit 3-vector, or (len(nodes), 3) per-node vectors (normalised here):
+      only the displacement component u . d of each node is fixed to zero, the two
+      tangential components stay free (a roll pushing along its radial direction).
+      ``components`` must then be empty (ValueError otherwise); to fix a further
+      global component at such a node, add a second Support on it, e.g.
+      ``Support([n], (0,))`` - constraints of several Supports on a node combine.
+    """
     nodes: np.ndarray
-    components: tuple = (0, 1, 2)
+    components: tuple | None = None
     rotations: tuple = ()
+    direction: np.ndarray | None = None
 
     def __post_init__(self):
-        self.nodes = np.unique(np.asarray(self.nodes, dtype=np.int64))
+        nodes = np.asarray(self.nodes, dtype=np.int64).ravel()
+        self.nodes, first = np.unique(nodes, return_index=True)
+        self.rotations = tuple(int(r) for r in self.rotations)
+        if self.direction is None:
+            self.components = (0, 1, 2) if self.components is None else tuple(int(c) for c in self.components)
+            return
+        if self.components is not None and len(tuple(self.components)) > 0:
+            raise ValueError("Support: give either translation components or a direction, not both "
+                             "(add a second Support on the same nodes to combine them)")
+        self.components = ()
+        d = np.asarray(self.direction, dtype=float)
+        if d.shape == (3,):
+            d = np.broadcast_to(d, (len(self.nodes), 3))
+        elif d.shape == (len(nodes), 3):
+            d = d[first]  # follow the sorted, de-duplicated node order
+        else:
+            raise ValueError(f"Support.direction must be (3,) or ({len(nodes)}, 3), got {d.shape}")
+        n = np.linalg.norm(d, axis=1)
+        if np.any(n < 1e-12) or not np.all(np.isfinite(n)):
+            raise ValueError("Support.direction has a zero or non-finite vector")
+        self.direction = d / n[:, None]
 
 
 @dataclass
@@ -201,12 +232,25 @@ class ShellModel:
 
         # constrained dofs (homogeneous) and the factorised operator
         bc = []
+        cons: dict[int, list] = {}  # node -> constrained translation directions (direction supports)
         for s in self.supports:
-            cols = list(s.components) + [3 + r for r in s.rotations]
-            d = self.node_dofs[np.ix_(s.nodes, cols)].ravel()
-            if np.any(d < 0):
+            if np.any(self.node_dofs[s.nodes, 0] < 0):
                 raise ValueError("a support names a node that belongs to no cell")
-            bc.append(d)
+            if s.direction is not None:
+                for n, d in zip(s.nodes, s.direction):
+                    cons.setdefault(int(n), []).append(d)
+        for s in self.supports:
+            if s.direction is None and s.components:  # global components at direction nodes join the basis
+                for n in s.nodes[np.isin(s.nodes, list(cons))] if cons else ():
+                    cons[int(n)] += [np.eye(3)[c] for c in s.components]
+        self._basis = self._local_bases(cons)
+        for s in self.supports:
+            keep = ~np.isin(s.nodes, list(self._basis)) if self._basis else np.ones(len(s.nodes), bool)
+            cols = [3 + r for r in s.rotations]
+            bc.append(self.node_dofs[np.ix_(s.nodes, cols)].ravel())
+            bc.append(self.node_dofs[np.ix_(s.nodes[keep], list(s.components))].ravel())
+        for n, (Q, k) in self._basis.items():  # the first k local components are fixed
+            bc.append(self.node_dofs[n, :k])
         self.bc_dofs = np.unique(np.concatenate(bc)).astype(np.int32) if bc else np.zeros(0, np.int32)
         self._assemble_and_factorise()
         self._f_sw = None
@@ -223,6 +267,42 @@ class ShellModel:
                 d = compat.cell_dofs(self.V.sub(f).sub(c).dofmap)[:, :k]  # P2 dofs come first, bubble last
                 out[inp.ravel(), 3 * f + c] = d.ravel()
         return out
+
+    @staticmethod
+    def _local_bases(cons: dict) -> dict:
+        """Per node with direction constraints: (Q, k), Q (3, 3) orthonormal with u = Q u_loc,
+        its first k columns spanning the constrained directions (the rest stay free)."""
+        out = {}
+        for n, ds in cons.items():
+            U, sv, _ = np.linalg.svd(np.array(ds, float).T)  # columns of U: constrained span first
+            k = int(np.sum(sv > 1e-10 * sv[0]))
+            Q = U.copy()
+            if k == 1:  # keep the direction's sign (the reaction is then reported along +d)
+                Q[:, 0] = ds[0] / np.linalg.norm(ds[0])
+            out[n] = (Q, k)
+        return out
+
+    def _transform(self):
+        """Sparse T (n_dofs x n_dofs): identity except the 3x3 translation block Q of each
+        direction-constrained node, so that u_global = T u_local."""
+        n = self.n_dofs
+        rows, cols, vals = [np.arange(n)], [np.arange(n)], [np.ones(n)]
+        diag_keep = np.ones(n, bool)
+        for node, (Q, _) in self._basis.items():
+            d = self.node_dofs[node, :3]
+            diag_keep[d] = False
+            rows.append(np.repeat(d, 3)); cols.append(np.tile(d, 3)); vals.append(Q.ravel())
+        rows[0], cols[0], vals[0] = rows[0][diag_keep], cols[0][diag_keep], vals[0][diag_keep]
+        r, c, v = (np.concatenate(a) for a in (rows, cols, vals))
+        o = np.lexsort((c, r))
+        r, c, v = r[o], c[o], v[o]
+        indptr = np.zeros(n + 1, dtype=PETSc.IntType)
+        np.add.at(indptr, r + 1, 1)
+        indptr = np.cumsum(indptr).astype(PETSc.IntType)
+        T = PETSc.Mat().createAIJ(size=(n, n), csr=(indptr, c.astype(PETSc.IntType), v.astype(PETSc.ScalarType)),
+                                  comm=MPI.COMM_SELF)
+        T.assemble()
+        return T
 
     def _psri_weight(self, thickness: float):
         """DG0 field alpha = min(1, (t/h)^2), h = cell diameter from the corner nodes.
@@ -243,7 +323,9 @@ class ShellModel:
     def _assemble_and_factorise(self):
         t0 = time.perf_counter()
         self.K_full = compat.assemble_matrix(self.a)
-        K = self.K_full.copy()
+        # direction supports: exact change of basis K_loc = T^T K T at those nodes
+        self.T = self._transform() if self._basis else None
+        K = self.K_full.PtAP(self.T) if self.T is not None else self.K_full.copy()
         K.zeroRowsColumns(self.bc_dofs, 1.0)
         self.K = K
         self.timings["assembly"] = time.perf_counter() - t0
@@ -308,7 +390,7 @@ class ShellModel:
             if np.any(F[~used] != 0.0):
                 raise ValueError("nodal forces on nodes that belong to no cell")
             np.add.at(f, self.node_dofs[used, :3].ravel(), F[used].ravel())
-        b = f.copy()
+        b = self._to_local(f)
         b[self.bc_dofs] = 0.0
         self._b.setArray(b)
         tm["rhs"] = time.perf_counter() - t0
@@ -316,23 +398,40 @@ class ShellModel:
         self.ksp.solve(self._b, self._x)
         if self.ksp.getConvergedReason() < 0:
             raise RuntimeError(f"LU solve failed: reason {self.ksp.getConvergedReason()}")
-        x = self._x.getArray().copy()
+        x = self._to_global(self._x.getArray().copy())
         tm["solve"] = time.perf_counter() - t0
         t0 = time.perf_counter()
-        r_vec = self.K_full.createVecLeft()
-        self.K_full.mult(self._x, r_vec)
-        r = r_vec.getArray() - f
-        r_vec.destroy()
+        r_vec, x_vec = self.K_full.createVecLeft(), self.K_full.createVecRight()
+        x_vec.setArray(x)
+        self.K_full.mult(x_vec, r_vec)
+        r = self._to_local(r_vec.getArray() - f)  # residual in the constraint basis
+        r_vec.destroy(); x_vec.destroy()
         mask = np.zeros(self.n_dofs, bool)
         mask[self.bc_dofs] = True
         nd = self.node_dofs
         used = nd[:, 0] >= 0
         u, th, R, M = (np.zeros((self.n_nodes, 3)) for _ in range(4))
         u[used], th[used] = x[nd[used, :3]], x[nd[used, 3:]]
-        rr = np.where(mask, r, 0.0)
+        rr = self._to_global(np.where(mask, r, 0.0))  # constraint forces only, back to x, y, z
         R[used], M[used] = rr[nd[used, :3]], rr[nd[used, 3:]]
         tm["reactions"] = time.perf_counter() - t0
         return ShellSolution(u, R, M, th, tm)
+
+    def _apply_basis(self, a: np.ndarray, transpose: bool) -> np.ndarray:
+        """Rotate the translation triples of direction-constrained nodes: T^T a or T a."""
+        if not self._basis:
+            return a
+        a = a.copy()
+        for node, (Q, _) in self._basis.items():
+            d = self.node_dofs[node, :3]
+            a[d] = (Q.T if transpose else Q) @ a[d]
+        return a
+
+    def _to_local(self, a):
+        return self._apply_basis(a, True)
+
+    def _to_global(self, a):
+        return self._apply_basis(a, False)
 
     # ------------------------------------------------------------------ output
     def write(self, path: str, solution: ShellSolution) -> None:

@@ -13,12 +13,15 @@ from typing import Callable
 import numpy as np
 
 from coupler.errors import EngineError
+from meshes.dump_local import read_local_dump
 from meshes.vtk_polydata import read_cell_fields
 
 from . import liggghts_scripts as S
 from .liggghts_process import LiggghtsProcess
 
 _IMPORT = re.compile(r"mesh (\S+) containing (\d+) triangle")
+_INSERTED = re.compile(r"^INFO: Particle insertion \S+: inserted (\d+) particle")
+_MESH_WALL = re.compile(r"^\s*fix\s+\S+\s+\S+\s+wall/gran\b.*\smesh\s")
 
 
 @dataclass
@@ -31,6 +34,32 @@ class FacetForces:
     window: float  # s
 
 
+@dataclass
+class ContactSamples:
+    """Every particle-belt contact of every sample of a window, concatenated.
+
+    ``force`` is the force of the particle ON the wall (the sign of mesh/surface/stress ``f``)
+    divided by ``n_samples``: summing it (or mapping it) gives the time-averaged load.
+    """
+    facet: np.ndarray  # (C,) int64 LIGGGHTS triangle id (= index in the belt STL)
+    point: np.ndarray  # (C, 3) contact point: closest point of the triangle to the particle centre, m
+    force: np.ndarray  # (C, 3) force on the wall / n_samples, N
+    sample: np.ndarray  # (C,) index of the sample (0..n_samples-1) the contact belongs to
+    particle: np.ndarray  # (C,) int64 LIGGGHTS atom id
+    centre: np.ndarray  # (C, 3) particle centre, m
+    overlap: np.ndarray  # (C,) radius - centre-to-wall distance, m
+    totals: np.ndarray  # (n_samples, 3) total force on the wall per sample (not divided)
+    std_total: np.ndarray  # (3,) standard deviation of the total over the samples
+    steps: np.ndarray  # (n_samples,) time step of each sample
+    n_samples: int
+    window: float  # s
+
+    def as_contacts(self):
+        """The ``coupler.transfer.Contacts`` for ``nodal_forces(..., method='contact')``."""
+        from coupler.transfer import Contacts
+        return Contacts(self.facet, self.point, self.force)
+
+
 class LiggghtsDEM:
     def __init__(self, workdir, scene: S.DemScene, executable="liggghts", ranks=1,
                  progress: Callable[[dict], None] | None = None):
@@ -40,8 +69,12 @@ class LiggghtsDEM:
         self.step = 0
         self.atoms = 0
         self.imported: dict[str, int] = {}
+        self.inserted = 0  # particles inserted so far (from LIGGGHTS' insertion report)
         self._run_info = None
         self.wall_time = 0.0
+        # compute wall/gran/local attaches to the last-defined mesh wall fix: the belt's only
+        # while no mesh wall of scene.extra_commands comes after it (true again after a swap).
+        self._belt_wall_last = True
         self.parse_time = 0.0  # s spent reading force dumps (I/O, not DEM)
         self.proc = LiggghtsProcess(self.workdir, executable, ranks, on_line=self._on_line)
 
@@ -50,6 +83,10 @@ class LiggghtsDEM:
         m = _IMPORT.search(line)
         if m:
             self.imported[m.group(1)] = int(m.group(2))
+            return
+        m = _INSERTED.search(line)
+        if m:
+            self.inserted += int(m.group(1))
             return
         parts = line.split()
         if len(parts) >= 2 and parts[0].isdigit() and parts[1].isdigit():
@@ -73,10 +110,11 @@ class LiggghtsDEM:
     # -- the verbs the coupler uses ------------------------------------------------------
     def start(self, belt_stl: str, n_facets: int, surface_vel=None):
         """Set up the box, materials, walls and the belt; pour the particles (no run yet)."""
-        lines = S.header(self.scene) + S.belt_mesh(belt_stl, surface_vel)
+        lines = S.header(self.scene) + S.belt_mesh(belt_stl, surface_vel, S.contact_model(self.scene.material))
         if self.scene.fill_region is not None:
             lines += S.pour(self.scene)
         lines += list(self.scene.extra_commands)
+        self._belt_wall_last = not any(_MESH_WALL.match(c) for c in self.scene.extra_commands)
         self._block("setup", lines)
         self._check_import(belt_stl, n_facets)
 
@@ -84,13 +122,17 @@ class LiggghtsDEM:
         n = self._steps(seconds)
         self._block(label.replace(" ", "_"), S.run(n, max(1, n // 20)), label, n)
 
-    def swap(self, belt_stl: str, n_facets: int, surface_vel=None, relax: float = 0.0, label="swap"):
-        lines = S.swap_belt(belt_stl, surface_vel)
+    def swap(self, belt_stl: str, n_facets: int, surface_vel=None, relax: float = 0.0, label="swap",
+             drop_skirts: bool = False):
+        lines = S.swap_belt(belt_stl, surface_vel, S.contact_model(self.scene.material))
+        if drop_skirts:
+            lines = S.remove_skirts(self.scene) + lines
         n = self._steps(relax) if relax > 0 else 0
         if n:
             lines += S.run(n, max(1, n // 5))
         self.imported.pop("belt", None)
         self._block(label.replace(" ", "_"), lines, label, n)
+        self._belt_wall_last = True
         self._check_import(belt_stl, n_facets)
 
     def average_forces(self, seconds: float, interval: float, n_facets: int, label="average") -> FacetForces:
@@ -125,6 +167,72 @@ class LiggghtsDEM:
         totals = np.array(totals)
         self.parse_time += time.perf_counter() - t0
         return FacetForces(acc / len(files), totals.std(axis=0), totals, len(files), n * self.scene.timestep)
+
+    def average_contacts(self, seconds: float, interval: float, n_facets: int,
+                         label="contacts") -> ContactSamples:
+        """Every particle-belt contact, sampled every `interval` over a window of `seconds`.
+
+        Same window and sampling as average_forces (samples at the multiples of the dump
+        interval after the current step; the set-up step of the run is discarded). The compute
+        and the dump exist only during this window, so swap() works afterwards.
+        """
+        if not self._belt_wall_last:
+            raise EngineError("LIGGGHTS", "compute wall/gran/local attaches to the last-defined mesh "
+                              "wall fix, and scene.extra_commands define a mesh wall/gran after the belt's: "
+                              "its contacts would be reported instead. Swap the belt once first, or make "
+                              "the other walls primitives.")
+        every = max(1, int(round(interval / self.scene.timestep)))
+        n = max(every, every * int(round(seconds / (every * self.scene.timestep))))
+        tag = f"{self.proc.n_blocks + 1:03d}"
+        folder = self.workdir / "contacts"
+        folder.mkdir(exist_ok=True)
+        pattern = f"contacts/c{tag}_*.txt"
+        start = self.step
+        self._block(label.replace(" ", "_"), S.contact_sample(pattern, every, n), label, n)
+        t0 = time.perf_counter()
+        snaps = []
+        for f in glob.glob(str(self.workdir / pattern)):
+            snaps += read_local_dump(f)
+        snaps = sorted((s for s in snaps if s.step > start), key=lambda s: s.step)
+        if not snaps:
+            raise EngineError("LIGGGHTS", f"no contact samples were written to {folder}.")
+        C = S.CONTACT_COLUMNS
+        parts = []
+        for k, snap in enumerate(snaps):
+            a = snap.data
+            if a.shape[1] != S.N_CONTACT_COLUMNS:
+                raise EngineError("LIGGGHTS", f"contact dump of step {snap.step} has {a.shape[1]} columns, "
+                                  f"expected {S.N_CONTACT_COLUMNS}.")
+            if len(a) and (np.any(a[:, C["mesh"]] != 0) or a[:, C["facet"]].min() < 0
+                           or a[:, C["facet"]].max() >= n_facets):
+                raise EngineError("LIGGGHTS", f"contact dump of step {snap.step} reports triangle ids outside "
+                                  f"0..{n_facets - 1} of the belt, or another mesh: wrong wall fix?")
+            parts.append((k, a))
+        rows = np.concatenate([a for _, a in parts])
+        sample = np.concatenate([np.full(len(a), k, dtype=np.int64) for k, a in parts])
+        on_wall = -rows[:, C["force_on_particle"]]
+        totals = np.array([on_wall[sample == k].sum(axis=0) for k in range(len(snaps))]).reshape(-1, 3)
+        m = len(snaps)
+        self.parse_time += time.perf_counter() - t0
+        return ContactSamples(
+            facet=rows[:, C["facet"]].astype(np.int64), point=rows[:, C["point"]].copy(),
+            force=on_wall / m, sample=sample, particle=rows[:, C["particle"]].astype(np.int64),
+            centre=rows[:, C["centre"]].copy(), overlap=rows[:, C["overlap"]].copy(),
+            totals=totals, std_total=totals.std(axis=0), steps=np.array([s.step for s in snaps]),
+            n_samples=m, window=n * self.scene.timestep)
+
+    def particles(self, label="snapshot") -> np.ndarray:
+        """(P, 8) array: id, x, y, z, vx, vy, vz, radius of every particle now (m, m/s)."""
+        tag = f"{self.proc.n_blocks + 1:03d}"
+        (self.workdir / "particles").mkdir(exist_ok=True)
+        rel = f"particles/p{tag}.txt"
+        self._block(label, S.particle_snapshot(rel))
+        path = self.workdir / rel
+        with open(path) as fh:
+            lines = fh.readlines()
+        start = next(i for i, ln in enumerate(lines) if ln.startswith("ITEM: ATOMS")) + 1
+        data = np.loadtxt(lines[start:], ndmin=2) if len(lines) > start else np.zeros((0, 8))
+        return data
 
     def _check_import(self, stl, n_facets):
         got = self.imported.get("belt")

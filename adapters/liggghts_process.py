@@ -57,7 +57,7 @@ class LiggghtsProcess:
             "# Replays this run by hand: cd here and run  liggghts -in replay.in\n")
         self.proc = subprocess.Popen(cmd, cwd=self.workdir, stdin=subprocess.PIPE,
                                      stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                     text=True, bufsize=1)
+                                     text=True, errors="replace", bufsize=1)
 
     def run_block(self, name: str, commands: list[str]) -> None:
         """Write `commands` to inputs/NNN_name.in, run them, return when done."""

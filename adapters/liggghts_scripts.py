@@ -19,6 +19,13 @@ class DemMaterial:
     restitution: float
     friction: float  # particle-particle and particle-belt
     wall_friction: float  # particle-side wall
+    belt_friction: float | None = None  # particle-belt; None = friction
+    rolling_friction: float = 0.0  # model cdt when > 0
+
+
+def contact_model(m: DemMaterial) -> str:
+    """The same contact model for pairs and walls (LIGGGHTS' optimised combinations)."""
+    return "model hertz tangential history" + (" rolling_friction cdt" if m.rolling_friction > 0 else "")
 
 
 @dataclass
@@ -33,6 +40,9 @@ class DemScene:
     seed: int = 15485863
     extra_commands: list = field(default_factory=list)
     periodic: tuple = (False, False, False)  # periodic axes: box bounds are the period
+    fill_count: int | None = None  # pour exactly this many particles (else fill_fraction)
+    skirts: list = field(default_factory=list)  # temporary walls while pouring: [("yplane", y), ...]
+    lost: str = "error"  # 'error': a closed scene loses none; 'ignore': the coupler counts them
 
 
 def rayleigh_time(radius: float, density: float, youngs: float, poisson: float) -> float:
@@ -44,9 +54,10 @@ def rayleigh_time(radius: float, density: float, youngs: float, poisson: float) 
 def header(scene: DemScene) -> list[str]:
     m = scene.material
     b = scene.box
-    f = [[m.friction, m.wall_friction, m.friction],
+    fb = m.friction if m.belt_friction is None else m.belt_friction
+    f = [[m.friction, m.wall_friction, fb],
          [m.wall_friction, m.wall_friction, m.wall_friction],
-         [m.friction, m.wall_friction, m.friction]]
+         [fb, m.wall_friction, fb]]
     fric = " ".join(f"{v:.6g}" for row in f for v in row)
     e = " ".join([f"{m.restitution:.6g}"] * 9)
     gx, gy, gz = scene.gravity
@@ -67,34 +78,38 @@ def header(scene: DemScene) -> list[str]:
         f"fix m2 all property/global poissonsRatio peratomtype {m.poisson_ratio:.6g} {m.poisson_ratio:.6g} {m.poisson_ratio:.6g}",
         f"fix m3 all property/global coefficientRestitution peratomtypepair 3 {e}",
         f"fix m4 all property/global coefficientFriction peratomtypepair 3 {fric}",
-        "pair_style gran model hertz tangential history",
+        *([f"fix m5 all property/global coefficientRollingFriction peratomtypepair 3 "
+           + " ".join([f"{m.rolling_friction:.6g}"] * 9)] if m.rolling_friction > 0 else []),
+        f"pair_style gran {contact_model(m)}",
         "pair_coeff * *",
         f"timestep {scene.timestep:.9g}",
         f"fix gravi all gravity {g:.9g} vector {gx / g:.9g} {gy / g:.9g} {gz / g:.9g}",
     ]
     for i, (kind, pos) in enumerate(scene.side_planes):
-        lines.append(f"fix side{i} all wall/gran model hertz tangential history primitive type 2 {kind} {pos:.9g}")
+        lines.append(f"fix side{i} all wall/gran {contact_model(m)} primitive type 2 {kind} {pos:.9g}")
+    for i, (kind, pos) in enumerate(scene.skirts):
+        lines.append(f"fix skirt{i} all wall/gran {contact_model(m)} primitive type 2 {kind} {pos:.9g}")
     lines += [
         "fix integr all nve/sphere",
         "fix ts all check/timestep/gran 1000 0.2 0.2",
         "compute rke all erotate/sphere",
         # Lost particles mean a broken scene (a closed container loses none): let LIGGGHTS stop.
         "thermo_style custom step atoms ke c_rke",
-        "thermo_modify lost error norm no",
+        f"thermo_modify lost {scene.lost} norm no",
     ]
     return lines
 
 
-def belt_mesh(stl: str, surface_vel=None) -> list[str]:
+def belt_mesh(stl: str, surface_vel=None, model: str = "model hertz tangential history") -> list[str]:
     """Import the belt STL as a stress-recording mesh and make it a wall."""
     sv = "" if surface_vel is None else " surface_vel {:.9g} {:.9g} {:.9g}".format(*surface_vel)
     return [f"fix belt all mesh/surface/stress file {stl} type 3{sv}",
-            "fix beltwall all wall/gran model hertz tangential history mesh n_meshes 1 meshes belt"]
+            f"fix beltwall all wall/gran {model} mesh n_meshes 1 meshes belt"]
 
 
-def swap_belt(stl: str, surface_vel=None) -> list[str]:
+def swap_belt(stl: str, surface_vel=None, model: str = "model hertz tangential history") -> list[str]:
     """Replace the belt by a new STL; the only order LIGGGHTS 3.8 accepts (see reference notes)."""
-    return ["unfix beltwall", "unfix belt", *belt_mesh(stl, surface_vel)]
+    return ["unfix beltwall", "unfix belt", *belt_mesh(stl, surface_vel, model)]
 
 
 def pour(scene: DemScene) -> list[str]:
@@ -104,7 +119,9 @@ def pour(scene: DemScene) -> list[str]:
         f"fix pts all particletemplate/sphere 15485867 atom_type 1 density constant {m.density:.9g} radius constant {m.radius:.9g}",
         "fix pdd all particledistribution/discrete 32452843 1 pts 1.0",
         f"fix ins all insert/pack seed {scene.seed} distributiontemplate pdd insert_every once "
-        f"overlapcheck yes all_in yes volumefraction_region {scene.fill_fraction:.6g} region fill",
+        "overlapcheck yes all_in yes " + (f"particles_in_region {scene.fill_count}" if scene.fill_count
+                                          else f"volumefraction_region {scene.fill_fraction:.6g}")
+        + " region fill",
     ]
 
 
@@ -117,3 +134,56 @@ def sample(pattern: str, every: int, steps: int) -> list[str]:
     return [f"dump fdump all mesh/vtk {every} {pattern} id area f belt",
             f"run {int(steps)}",
             "undump fdump"]
+
+
+# compute wall/gran/local of the belt's wall fix. With these keywords LIGGGHTS 3.8 fills the
+# columns in this fixed order (the order of the keywords does not matter, see
+# compute_pair_gran_local.cpp, add_wall_1/add_wall_2):
+#   pos   -> 1-3 contact point (closest point of the triangle to the particle centre),
+#            4-6 particle centre
+#   id    -> 7 index of the mesh in the wall fix, 8 triangle id, 9 particle id
+#   force -> 10-12 contact force ON THE PARTICLE
+#   delta -> 13 overlap (radius - centre-to-wall distance)
+# (`contactPoint` exists in 3.8 but is never written for wall contacts: not used.)
+CONTACT_COMPUTE = "beltcwl"
+CONTACT_KEYWORDS = ("pos", "id", "force", "delta")
+CONTACT_COLUMNS = {"point": slice(0, 3), "centre": slice(3, 6), "mesh": 6, "facet": 7, "particle": 8,
+                   "force_on_particle": slice(9, 12), "overlap": 12}
+N_CONTACT_COLUMNS = 13
+
+
+def contact_sample(pattern: str, every: int, steps: int) -> list[str]:
+    """Dump every particle-belt contact every `every` steps during a run of `steps` steps.
+
+    LIGGGHTS 3.8 refuses `compute wall/gran/local` once the time step counter is > 0 ("Need to
+    define this compute before first run"), so the compute is created at a momentary
+    `reset_timestep 0` and the counter is put back at once (both resets cancel in every fix
+    that reacts to them: insert, insert/stream, output schedules). It registers with the
+    last-defined mesh wall/gran fix, and `unfix beltwall` is an error while it exists: it is
+    removed at the end of the window, so swap_belt works afterwards.
+    """
+    c = CONTACT_COMPUTE
+    cols = " ".join(f"c_{c}[{i}]" for i in range(1, N_CONTACT_COLUMNS + 1))
+    fmt = " ".join(["%.12g"] * N_CONTACT_COLUMNS)
+    return [f"variable {c}_now equal step",
+            f"variable {c}_step equal ${{{c}_now}}",  # the current step, frozen
+            "reset_timestep 0",
+            f"compute {c} all wall/gran/local {' '.join(CONTACT_KEYWORDS)}",
+            f"reset_timestep ${{{c}_step}}",
+            f"dump {c}dump all local {every} {pattern} {cols}",
+            f'dump_modify {c}dump format "{fmt}"',
+            f"run {int(steps)}",
+            f"undump {c}dump",
+            f"uncompute {c}",
+            f"variable {c}_now delete",
+            f"variable {c}_step delete"]
+
+
+def particle_snapshot(path: str) -> list[str]:
+    """Positions, velocities and radii of all particles, written once now."""
+    return [f"dump pdump all custom 1 {path} id x y z vx vy vz radius",
+            "run 0", "undump pdump"]
+
+
+def remove_skirts(scene: DemScene) -> list[str]:
+    return [f"unfix skirt{i}" for i in range(len(scene.skirts))]

@@ -11,7 +11,7 @@ from pathlib import Path
 from .errors import CaseError
 from .schema import Key, Section, validate
 
-KINDS = ("plate_validation",)
+KINDS = ("plate_validation", "conveyor")
 
 CASE = Section("What the case is.", {
     "name": Key(str, "case name, used in summary.json"),
@@ -91,7 +91,59 @@ OUTPUT = Section("What is written besides summary.json.", {
     "plots": Key(bool, "write PNG plots", default=True),
 }, required=False)
 
+BELT = Section("Belt and idlers: a periodic cell of `spans` spans between three-roll idler stations.", {
+    "width": Key(float, "belt width B", unit="m", gt=0.0, max=3.0),
+    "pitch": Key(float, "idler pitch a", unit="m", gt=0.0, max=10.0),
+    "spans": Key(int, "spans in the periodic cell (stations at x = 0, a, ..., spans*a)", default=2, min=1, max=6),
+    "troughing_angle_deg": Key(float, "troughing angle lambda", unit="degree", min=0.0, max=60.0),
+    "centre_roll": Key(float, "centre roll length l_M (wing rolls the same length)", unit="m", gt=0.0),
+    "roll_gap": Key(float, "gap between centre and wing roll", unit="m", default=0.01, min=0.0),
+    "thickness": Key(float, "belt thickness", unit="m", gt=0.0, max=0.1),
+    "E_L": Key(float, "longitudinal Young's modulus (membrane stiffness / thickness)", unit="Pa", gt=0.0),
+    "E_T": Key(float, "transverse Young's modulus", unit="Pa", gt=0.0),
+    "G_LT": Key(float, "in-plane shear modulus", unit="Pa", gt=0.0),
+    "G_13": Key(float, "transverse shear modulus, longitudinal", unit="Pa", gt=0.0),
+    "G_23": Key(float, "transverse shear modulus, transverse", unit="Pa", gt=0.0),
+    "nu_LT": Key(float, "major Poisson's ratio", min=0.0, max=0.49),
+    "mass_per_area": Key(float, "belt mass per area (self-weight)", unit="kg/m^2", gt=0.0, max=200.0),
+    "tension": Key(float, "belt pre-tension T (take-up force)", unit="N", gt=0.0),
+    "speed": Key(float, "belt speed (surface velocity of the DEM wall)", unit="m/s", min=0.0, max=10.0),
+    "element_size": Key(float, "FE element size in the middle of the spans", unit="m", gt=0.0),
+    "idler_layer": Key(float, "length of the refined layer at each idler", unit="m", gt=0.0),
+    "cell_type": Key(str, "FE element type", default="quad9", choices=("triangle6", "quad9")),
+})
+
+BULK = Section("The bulk material: monodisperse spheres filling the load cross-section.", {
+    "radius": Key(float, "particle radius", unit="m", gt=0.0, max=0.2),
+    "density": Key(float, "particle (solid) density", unit="kg/m^3", gt=0.0, max=30000.0),
+    "bulk_density": Key(float, "bulk density the load cross-section is filled to", unit="kg/m^3", gt=0.0),
+    "cross_section": Key(float, "load cross-section A (sets the particle count)", unit="m^2", gt=0.0),
+    "youngs_modulus": Key(float, "particle Young's modulus (DEM-reduced)", unit="Pa", gt=0.0),
+    "poisson_ratio": Key(float, "particle Poisson's ratio", min=0.0, max=0.49),
+    "restitution": Key(float, "coefficient of restitution", gt=0.0, max=1.0),
+    "friction": Key(float, "particle-particle sliding friction", min=0.0, max=2.0),
+    "belt_friction": Key(float, "particle-belt sliding friction", min=0.0, max=2.0),
+    "rolling_friction": Key(float, "rolling friction (model cdt); 0 = none", default=0.0, min=0.0, max=1.0),
+    "fill_width": Key(float, "width of the region the particles are poured from", unit="m", gt=0.0),
+    "seed": Key(int, "random seed of the insertion (a prime > 10000)", default=15485863, min=10001),
+})
+
+CONVEYOR_DEM = Section("LIGGGHTS run control.", {
+    **{k: v for k, v in DEM.keys.items()},
+    "accelerate_time": Key(float, "time with the belt moving before the first window", unit="s", gt=0.0),
+    "lost_fraction_limit": Key(float, "stop when more than this fraction of the particles is behind the "
+                               "belt or has left the domain", default=0.001, gt=0.0, max=0.5),
+})
+
+CONVEYOR_COUPLING = Section("The two-way iteration.", {
+    **{k: v for k, v in COUPLING.keys.items()},
+    "mode": Key(str, "two-way (iterate shape and loads) or one-way (rigid belt: loads, deflection once)",
+                default="two-way", choices=("two-way", "one-way")),
+})
+
 SECTIONS = {
+    "conveyor": {"case": CASE, "belt": BELT, "bulk": BULK, "dem": CONVEYOR_DEM, "transfer": TRANSFER,
+                 "coupling": CONVEYOR_COUPLING, "output": OUTPUT},
     "plate_validation": {"case": CASE, "plate": PLATE, "particles": PARTICLES, "dem": DEM,
                          "transfer": TRANSFER, "coupling": COUPLING, "output": OUTPUT},
 }
@@ -141,6 +193,21 @@ def _check_consistency(path, c):
             raise CaseError(path, "particles.radius", r,
                             f"at most 1/8 of the smaller plate side ({min(p['length'], p['width']) / 8:g} m)",
                             f"value {r!r} m too large for the plate")
+    if "belt" in c:
+        b, m = c["belt"], c["bulk"]
+        if b["element_size"] > min(b["pitch"], b["width"]) / 4:
+            raise CaseError(path, "belt.element_size", b["element_size"],
+                            f"at most a quarter of pitch and width ({min(b['pitch'], b['width']) / 4:g} m)",
+                            f"value {b['element_size']!r} m too coarse for the belt")
+        if 2 * b["idler_layer"] >= b["pitch"]:
+            raise CaseError(path, "belt.idler_layer", b["idler_layer"], f"less than half the pitch ({b['pitch'] / 2:g} m)")
+        if b["centre_roll"] + 2 * b["roll_gap"] >= b["width"]:
+            raise CaseError(path, "belt.centre_roll", b["centre_roll"], f"less than the belt width {b['width']:g} m")
+        if m["bulk_density"] >= m["density"]:
+            raise CaseError(path, "bulk.bulk_density", m["bulk_density"],
+                            f"less than the particle density {m['density']:g} kg/m^3")
+        if m["fill_width"] > b["width"]:
+            raise CaseError(path, "bulk.fill_width", m["fill_width"], f"at most the belt width {b['width']:g} m")
     d = c["dem"]
     if d["sample_interval"] > d["average_time"]:
         raise CaseError(path, "dem.sample_interval", d["sample_interval"],

@@ -19,7 +19,7 @@ def preflight(case: dict) -> list[str]:
     from adapters.liggghts_process import find_executable
     from adapters.liggghts_scripts import rayleigh_time
 
-    p, d = case["particles"], case["dem"]
+    p, d = case.get("particles") or case["bulk"], case["dem"]
     t_r = rayleigh_time(p["radius"], p["density"], p["youngs_modulus"], p["poisson_ratio"])
     frac = d["timestep"] / t_r
     if frac > RAYLEIGH_LIMIT:

@@ -1,0 +1,55 @@
+"""ParaView files and plots of the conveyor scene (meshio for VTU, matplotlib for PNG)."""
+from __future__ import annotations
+
+import numpy as np
+
+
+def write_belt_vtk(path, facets, facet_forces):
+    """The DEM wall with the time-averaged traction (Pa) and force (N) per facet."""
+    import meshio
+
+    v = facets.vertices.reshape(-1, 3)
+    cells = np.arange(len(v)).reshape(-1, 3)
+    area = facets.areas()
+    meshio.write(str(path), meshio.Mesh(v, [("triangle", cells)], cell_data={
+        "traction": [facet_forces / area[:, None]], "force": [facet_forces],
+        "element": [facets.parent.astype(float)]}))
+
+
+def write_particles_vtk(path, parts):
+    """Particles as points with radius and velocity (a Glyph filter shows spheres)."""
+    import meshio
+
+    if len(parts) == 0:
+        return
+    pts = parts[:, 1:4]
+    meshio.write(str(path), meshio.Mesh(pts, [("vertex", np.arange(len(pts)).reshape(-1, 1))],
+                                        point_data={"radius": parts[:, 7], "velocity": parts[:, 4:7],
+                                                    "id": parts[:, 0]}))
+
+
+def plot_history(path, history):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    it = [h["iteration"] for h in history]
+    fig, ax = plt.subplots(1, 2, figsize=(9, 3.6), dpi=120)
+    ax[0].plot(it, [1e3 * h["sag_mid_m"] for h in history], "o-")
+    ax[0].set_xlabel("coupling iteration")
+    ax[0].set_ylabel("mid-span sag [mm]")
+    du = [(h["iteration"], h["change_displacement"]) for h in history if h["change_displacement"] is not None]
+    df = [(h["iteration"], h["change_load"]) for h in history if h["change_load"] is not None]
+    if du:
+        ax[1].semilogy(*zip(*du), "o-", label="deflection change")
+    if df:
+        ax[1].semilogy(*zip(*df), "s-", label="load change")
+    ax[1].set_xlabel("coupling iteration")
+    ax[1].set_ylabel("relative change")
+    ax[1].legend()
+    for a in ax:
+        a.grid(True, alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)

@@ -1,6 +1,6 @@
 # The two commands of the README. Both run ./setup.sh first (idempotent).
 PY := .venv/bin/python
-CASE ?= cases/beam_validation
+CASE ?= cases/three_idlers_quick
 
 .PHONY: setup run test bench
 setup:

@@ -5,7 +5,7 @@ set -eu
 HERE=$(cd "$(dirname "$0")" && pwd)
 VENV=${COUPLER_VENV:-$HERE/.venv}
 PKGS="python3-dolfinx liggghts python3-gmsh python3-meshio python3-mpi4py openmpi-bin \
-python3-venv python3-pip python3-setuptools python3-pytest python3-matplotlib"
+python3-venv python3-pip python3-setuptools python3-pytest python3-matplotlib python3-scipy"
 
 missing=""
 for p in $PKGS; do

@@ -5,12 +5,14 @@ Public API (SI units: m, N, Pa, kg)::
     from adapters.dolfinx_shell import ShellMaterial, Support, ShellModel
 
     mat = ShellMaterial(E_L, E_T, G_LT, G_13, G_23, nu_LT, thickness, mass_per_area)
-    sup = [Support(nodes, (1, 2)), Support(nodes2, (0, 1, 2), rotations=(0,))]
+    sup = [Support(nodes, (1, 2)), Support(nodes2, (0, 1, 2), rotations=(0,)),
+           Support(roll.nodes, direction=radial_direction(roll))]  # meshes.belt_geometry
     model = ShellModel(shell_mesh, mat, sup, tension=10e3, axis=(1, 0, 0),
                        gravity=(0, 0, -9.81), comm=MPI.COMM_SELF)
     sol = model.solve(nodal_forces, self_weight=True)   # nodal_forces: (N, 3) [N]
     sol.u           # (N, 3) displacement [m] in the INPUT node order of shell_mesh
-    sol.reactions   # (N, 3) support forces K u - f [N] (zero where no constraint)
+    sol.reactions   # (N, 3) support forces K u - f [N] (zero where no constraint; along d
+                    #   at direction-supported nodes) = force of the support ON the belt
     sol.moments     # (N, 3) support moments [N m] at rotation-constrained nodes
     sol.timings     # {"rhs", "solve", "reactions"} [s]
     model.write("out.xdmf" or "out.pvd", sol)
@@ -41,8 +43,16 @@ Formulation (one cell type per model: ``triangle6`` or ``quad9`` of a :class:`Sh
   therefore adds no load and no constraint: leave the ends free along the belt and fix
   the belt axially at a single place only.
 * supports: homogeneous constraints on global translation components (0, 1, 2 = x, y, z)
-  and optionally rotation components of given input nodes. Prescribed non-zero
-  displacements are not supported.
+  and optionally rotation components of given input nodes, or (``Support(nodes,
+  direction=d)``) on the single component u . d only (a roll pushing along its radial
+  direction, free tangentially). Direction constraints are exact: at those nodes the
+  translation triple is rotated into a local orthonormal basis whose first vector(s)
+  span the constrained direction(s) (plus any global components other Supports fix on
+  the same node), K_loc = T^T K T (one sparse PtAP, before the single factorisation),
+  and the local constrained dofs are eliminated like the global ones. Reactions are
+  reported in global x, y, z; at a direction node the reaction is the constraint force
+  along d (+ the fixed global components), so sum(reactions) + loads = 0 as before.
+  Prescribed non-zero displacements are not supported.
 * K is assembled and LU-factorised once (MUMPS when PETSc has it); every ``solve`` is a
   forward/back substitution.
 """
@@ -419,9 +429,7 @@ class ShellModel:
 
     def _apply_basis(self, a: np.ndarray, transpose: bool) -> np.ndarray:
         """Rotate the translation triples of direction-constrained nodes: T^T a or T a."""
-        if not self._basis:
-            return a
-        a = a.copy()
+        a = np.array(a, dtype=float)  # always a copy
         for node, (Q, _) in self._basis.items():
             d = self.node_dofs[node, :3]
             a[d] = (Q.T if transpose else Q) @ a[d]

@@ -12,7 +12,7 @@ from typing import Callable
 
 import numpy as np
 
-from coupler.errors import EngineError
+from .engine_error import EngineError
 from meshes.dump_local import read_local_dump
 from meshes.vtk_polydata import read_cell_fields
 
@@ -53,11 +53,6 @@ class ContactSamples:
     steps: np.ndarray  # (n_samples,) time step of each sample
     n_samples: int
     window: float  # s
-
-    def as_contacts(self):
-        """The ``coupler.transfer.Contacts`` for ``nodal_forces(..., method='contact')``."""
-        from coupler.transfer import Contacts
-        return Contacts(self.facet, self.point, self.force)
 
 
 class LiggghtsDEM:

@@ -17,7 +17,7 @@ import time
 from pathlib import Path
 from typing import Callable
 
-from coupler.errors import EngineError
+from .engine_error import EngineError
 
 MARK = "@@done"
 
@@ -55,7 +55,7 @@ class LiggghtsProcess:
         self.command = cmd
         (self.workdir / "replay.in").write_text(
             "# Replays this run by hand: cd here and run  liggghts -in replay.in\n")
-        self.proc = subprocess.Popen(cmd, cwd=self.workdir, stdin=subprocess.PIPE,
+        self.proc = subprocess.Popen(cmd, cwd=self.workdir, stdin=subprocess.PIPE, env=_clean_env(),
                                      stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                      text=True, errors="replace", bufsize=1)
 
@@ -138,3 +138,10 @@ def _is_openmpi(mpirun: str) -> bool:
     except (OSError, subprocess.SubprocessError):
         return False
     return "Open MPI" in out or "OpenRTE" in out
+
+
+def _clean_env() -> dict:
+    """The coupler's own MPI (a singleton started by mpi4py) leaves OMPI_/PMIX_ variables
+    that make a child `mpirun` fail at once: LIGGGHTS gets its own, clean MPI world."""
+    drop = ("OMPI_", "PMIX_", "PMI_", "OPAL_", "ORTE_", "HYDRA_")
+    return {k: v for k, v in os.environ.items() if not k.startswith(drop)}

@@ -111,6 +111,9 @@ BELT = Section("Belt and idlers: a periodic cell of `spans` spans between three-
     "element_size": Key(float, "FE element size in the middle of the spans", unit="m", gt=0.0),
     "idler_layer": Key(float, "length of the refined layer at each idler", unit="m", gt=0.0),
     "cell_type": Key(str, "FE element type", default="quad9", choices=("triangle6", "quad9")),
+    "roll_support": Key(str, "belt on a roll: 'radial' (roll pushes along its radius only, belt free "
+                        "along the roll axis) or 'fixed' (held along the axis too)", default="radial",
+                        choices=("radial", "fixed")),
 })
 
 BULK = Section("The bulk material: monodisperse spheres filling the load cross-section.", {

@@ -11,7 +11,7 @@ import sys
 from pathlib import Path
 
 from . import __version__
-from .errors import UserError
+from .errors import EngineError, UserError
 
 HELP = """\
 Coupled DEM (LIGGGHTS) / FE shell (DOLFINx) simulation of conveyor belts.
@@ -36,6 +36,7 @@ def _parser():
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     try:
+        _refuse_mpi_world()
         if args.case_dir == "check":
             return _check(args.rest)
         if args.case_dir == "keys":
@@ -47,12 +48,25 @@ def main(argv=None) -> int:
         summary = run_case(Path(args.case_dir), Path(args.out) if args.out else None, quiet=args.quiet)
         print(f"results: {summary['_out']}")
         return 0
-    except UserError as exc:
+    except (UserError, EngineError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return exc.exit_code
     except KeyboardInterrupt:
         print("interrupted: results written so far are kept", file=sys.stderr)
         return 130
+
+
+def _refuse_mpi_world():
+    """The coupler and the FE shell run on one process; LIGGGHTS gets its own MPI world
+    (dem.ranks). Under `mpirun -np N coupler` every rank would start its own copy."""
+    import os
+
+    for var in ("OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_SIZE", "MPI_LOCALNRANKS"):
+        n = os.environ.get(var)
+        if n and n.isdigit() and int(n) > 1:
+            raise UserError(f"the coupler was started on {n} MPI ranks ({var}); start it as one process "
+                            "(no mpirun) and set dem.ranks = N in case.toml: the coupler then runs "
+                            "LIGGGHTS under 'mpirun -np N' itself.")
 
 
 def _check(case_dir) -> int:

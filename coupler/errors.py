@@ -1,4 +1,8 @@
-"""Errors a user can act on. The CLI prints them as one paragraph and exits with 2."""
+"""Errors a user can act on. The CLI prints them as one paragraph and exits with 2.
+
+EngineError lives with the adapters (they raise it); it is re-exported here.
+"""
+from adapters.engine_error import EngineError  # noqa: F401
 
 
 class UserError(Exception):
@@ -14,19 +18,6 @@ class CaseError(UserError):
         self.path, self.key, self.value, self.allowed = str(path), key, value, allowed
         what = f"has {why}" if why else f"= {value!r} is not allowed"
         super().__init__(f"{self.path}: key '{key}' {what}. Allowed: {allowed}.")
-
-
-class EngineError(UserError):
-    """An engine is missing or failed; carries the tail of its log and the failing input."""
-
-    def __init__(self, engine, message, input_path=None, log_tail=""):
-        self.engine, self.input_path, self.log_tail = engine, input_path, log_tail
-        text = f"{engine}: {message}"
-        if input_path:
-            text += f" Failing input: {input_path}."
-        if log_tail:
-            text += "\n--- last lines of the log ---\n" + log_tail.rstrip()
-        super().__init__(text)
 
 
 class StabilityError(UserError):

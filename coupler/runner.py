@@ -77,7 +77,7 @@ def run_case(case_dir: Path, out: Path | None = None, quiet: bool = False) -> di
     try:
         SCENES[case["case"]["kind"]](case, out, summary, quiet=quiet)
         summary["status"] = "done"
-    except UserError as exc:
+    except (UserError, EngineError) as exc:
         summary["status"] = "failed"
         summary["error"] = str(exc)
         write_summary(out, summary)

@@ -44,6 +44,20 @@ class RollLine:
     bearing_b: np.ndarray
 
 
+def radial_direction(roll: RollLine, along=(1.0, 0.0, 0.0)) -> np.ndarray:
+    """Unit radial direction (3,) of a roll at the belt: perpendicular to the roll axis
+    and to the belt direction ``along``, pointing from the roll into the belt (upward,
+    z >= 0). It is the belt normal on that roll; use it as
+    ``Support(roll.nodes, direction=radial_direction(roll))`` (contact pushes along it
+    only, no axial force)."""
+    r = np.cross(np.asarray(along, float), np.asarray(roll.axis, float))
+    n = np.linalg.norm(r)
+    if n < 1e-12:
+        raise ValueError("roll axis parallel to the belt direction")
+    r /= n
+    return -r if r[2] < 0 else r
+
+
 @dataclass
 class BeltMesh:
     mesh: ShellMesh

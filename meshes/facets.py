@@ -88,7 +88,7 @@ class FacetMesh:
 
 def _ref_points(cell_type: str) -> np.ndarray:
     """Reference nodes, padded, with the centre at index ``_CENTRE``."""
-    from coupler.transfer.shape_functions import REF_NODES
+    from meshes.shape_functions import REF_NODES
     r = REF_NODES[cell_type]
     out = np.full((_CENTRE + 1, 2), np.nan)
     out[: len(r)] = r
@@ -98,7 +98,7 @@ def _ref_points(cell_type: str) -> np.ndarray:
 
 def facets_from_mesh(mesh: ShellMesh, split: str = "coarse", offset: float = 0.0) -> FacetMesh:
     """Facets of every element, block by block, in global element order."""
-    from coupler.transfer.shape_functions import shape, shape_grad
+    from meshes.shape_functions import shape, shape_grad
 
     if split not in ("coarse", "fine"):
         raise ValueError(f"unknown split {split!r}; allowed: 'coarse', 'fine'")
@@ -153,7 +153,7 @@ def facets_from_mesh(mesh: ShellMesh, split: str = "coarse", offset: float = 0.0
 
 def _node_normals(mesh: ShellMesh) -> np.ndarray:
     """Unit normal per mesh node: sum of the unit element normals at that node, normalised."""
-    from coupler.transfer.shape_functions import REF_NODES, shape_grad
+    from meshes.shape_functions import REF_NODES, shape_grad
 
     acc = np.zeros_like(mesh.nodes)
     for block in mesh.blocks:
@@ -234,7 +234,7 @@ def validate_facets(facets: FacetMesh, box=None, mesh: ShellMesh | None = None,
 
 def facet_orientation(mesh: ShellMesh, facets: FacetMesh) -> np.ndarray:
     """Cosine between each facet normal and the parent's normal at the facet's ref centroid."""
-    from coupler.transfer.shape_functions import shape_grad
+    from meshes.shape_functions import shape_grad
 
     cos = np.zeros(len(facets))
     fn = facets.normals()

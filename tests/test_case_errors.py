@@ -64,3 +64,10 @@ def test_missing_case_folder(tmp_path, cli):
 def test_toml_syntax_error(tmp_path, cli):
     d = make_case(tmp_path, lambda t: t.replace("[plate]", "[plate"))
     assert_user_error(cli("check", d), "syntax")
+
+
+def test_coupler_under_mpirun_is_a_clear_error(cli, monkeypatch):
+    # What `mpirun -np 2 python -m coupler ...` sets; the coupler must not start twice.
+    monkeypatch.setenv("OMPI_COMM_WORLD_SIZE", "2")
+    res = cli("check", QUICK.parent)
+    assert_user_error(res, "2 MPI ranks", "dem.ranks")

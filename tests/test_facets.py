@@ -9,7 +9,7 @@ import subprocess
 import numpy as np
 import pytest
 
-from coupler.transfer.shape_functions import shape
+from meshes.shape_functions import shape
 from meshes.facets import FacetError, FacetMesh, facet_orientation, facets_from_mesh, validate_facets
 from meshes.gmsh_io import read_gmsh, write_gmsh
 from meshes.plate_geometry import plate_mesh

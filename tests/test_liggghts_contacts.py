@@ -7,7 +7,7 @@ import pytest
 from adapters import liggghts_scripts as S
 from adapters.liggghts_adapter import LiggghtsDEM
 from adapters.liggghts_scripts import DemMaterial, DemScene
-from coupler.transfer import nodal_forces
+from coupler.transfer import Contacts, nodal_forces
 from meshes.dump_local import read_local_dump
 from meshes.facets import facets_from_mesh
 from meshes.plate_geometry import plate_mesh
@@ -64,7 +64,7 @@ def test_contacts_carry_the_mesh_load_and_keep_swap_working(tmp_path):
         assert np.linalg.norm(F_cont - F_mesh) <= 0.01 * np.linalg.norm(F_mesh)
         assert F_cont[2] == pytest.approx(-weight, rel=0.01)
         # The contact transfer conserves the total force.
-        f_nodes = nodal_forces(mesh, fac, method="contact", contacts=cs.as_contacts())
+        f_nodes = nodal_forces(mesh, fac, method="contact", contacts=Contacts(cs.facet, cs.point, cs.force))
         assert np.allclose(f_nodes.sum(axis=0), F_cont, rtol=1e-12, atol=1e-12 * np.linalg.norm(F_cont))
         # The compute and dump are gone: the belt can be swapped, contacts sampled again
         # (now on the new mesh's ids), and forces averaged as before.

@@ -17,7 +17,7 @@ import pytest
 
 from coupler.transfer import (METHODS, Contacts, compare_methods, element_weight_centroids, facet_images,
                               force_and_moment, nodal_forces, surface_points, weight_factors)
-from coupler.transfer.shape_functions import REF_NODES, shape, shape_grad
+from meshes.shape_functions import REF_NODES, shape, shape_grad
 from meshes.facets import facets_from_mesh
 from meshes.plate_geometry import plate_mesh
 from meshes.shell_mesh import CellBlock, ShellMesh

@@ -76,12 +76,19 @@ def _model(case, bm):
     b = case["belt"]
     mat = ShellMaterial(E_L=b["E_L"], E_T=b["E_T"], G_LT=b["G_LT"], G_13=b["G_13"], G_23=b["G_23"],
                         nu_LT=b["nu_LT"], thickness=b["thickness"], mass_per_area=b["mass_per_area"])
+    from meshes.belt_geometry import radial_direction
+
     sup = []
     for roll in bm.rolls:
-        end = roll.station in (0, bm.n_spans)
-        # Rolls carry the belt radially and axially (y, z); the belt slides along x over them.
         # End stations are mirror planes of the endless chain: no rotation about y or z.
-        sup.append(Support(roll.nodes, (1, 2), rotations=(1, 2) if end else ()))
+        rot = (1, 2) if roll.station in (0, bm.n_spans) else ()
+        if b["roll_support"] == "radial":
+            # A roll on bearings pushes the belt along its radius only; along its axis
+            # only friction could hold the belt, which this linear model leaves out.
+            sup.append(Support(roll.nodes, direction=radial_direction(roll), rotations=rot))
+        else:
+            # 'fixed': the roll also holds the belt along its axis (y, z both restrained).
+            sup.append(Support(roll.nodes, (1, 2), rotations=rot))
     # One axial restraint: the tension is a dead traction (take-up), not a displacement.
     sup.append(Support(bm.roll(bm.n_spans // 2, 2).nodes[:1], (0,)))
     return ShellModel(bm.mesh, mat, sup, tension=b["tension"], axis=(1, 0, 0), width=b["width"])
@@ -287,7 +294,8 @@ def _results(case, out, summary, bm, model, sol, belt_only, ff, fac, parts, hist
     kh = table["krause_hettler"]["bearing"]
     t1 = analytic.SEED_TABLE1
     sym = {"Fr_a": _rel(mid["Fr1a"], mid["Fr3a"]), "Fr_b": _rel(mid["Fr1b"], mid["Fr3b"]),
-           "Fa": _rel(mid["Fa1"], -mid["Fa3"])}
+           # Axial loads can be ~0 (radial roll support): compare their sum with the wing's radial load.
+           "Fa": abs(mid["Fa1"] + mid["Fa3"]) / max(mid["Fr1a"] + mid["Fr1b"], 1e-300)}
     sag = history[-1]["sag_mid_m"]
     sag_string = q * a**2 / (8 * b["tension"])
     summary["bearing_loads_middle_station_N"] = sim

@@ -105,7 +105,7 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False) -> None:
                 with timers.phase("dem"):
                     dem.swap(stls[ct].name, len(fac.parent), relax=d["relax_time"], label=f"{ct} swap")
             res = _couple(case, out, ct, mesh, fac, model, dem, timers, prog)
-            res.update(_compare(case, out, ct, mesh, fac, model, res, timers))
+            res.update(_compare(case, out, ct, mesh, fac, model, res, timers, dem))
             summary["element_types"][ct] = {k: v for k, v in res.items() if not k.startswith("_")}
             summary["wall_time_s"] = timers.report()
             write_summary(out, summary)
@@ -180,7 +180,7 @@ def _couple(case, out, ct, mesh, fac, model, dem, timers, prog) -> dict:
             ff = dem.average_forces(d["average_time"], d["sample_interval"], nf, label="average")
         prog.phase_done(d["average_time"])
         with timers.phase("transfer"):
-            fn = transfer.nodal_forces(mesh, fac, ff.mean, method=tr["method"])
+            fn = _nodal(dem, mesh, fac, ff, tr["method"], d, nf, timers)
         with timers.phase("fe"):
             sol = model.solve(fn)
         u_new, w_used = relax.update(u, sol.u) if it > 1 else (sol.u.copy(), 1.0)
@@ -213,7 +213,17 @@ def _couple(case, out, ct, mesh, fac, model, dem, timers, prog) -> dict:
             "_sol": sol, "_fn": fn, "_ff": ff, "_u": u}
 
 
-def _compare(case, out, ct, mesh, fac, model, res, timers) -> dict:
+def _nodal(dem, mesh, fac, ff, method, d, nf, timers):
+    """Nodal forces by `method`; 'contact' samples the contacts over one more window."""
+    if method != "contact":
+        return transfer.nodal_forces(mesh, fac, ff.mean, method=method)
+    with timers.phase("dem"):
+        cs = dem.average_contacts(d["average_time"], d["sample_interval"], nf)
+    return transfer.nodal_forces(mesh, fac, method="contact",
+                                 contacts=transfer.Contacts(cs.facet, cs.point, cs.force))
+
+
+def _compare(case, out, ct, mesh, fac, model, res, timers, dem) -> dict:
     p, tr = case["plate"], case["transfer"]
     L, W = p["length"], p["width"]
     ff, u_dem = res["_ff"], res["_sol"].u
@@ -249,10 +259,10 @@ def _compare(case, out, ct, mesh, fac, model, res, timers) -> dict:
     cols = {"x": xg, "w_dem": wl_dem, "w_uniform": wl_uni, "w_closed_form": cf}
     methods = {tr["method"]: float(wl_dem.max())}
     for mth in tr["compare"]:
-        if mth in methods or mth == "contact":
+        if mth in methods:
             continue
         with timers.phase("transfer"):
-            fn_m = transfer.nodal_forces(mesh, fac, ff.mean, method=mth)
+            fn_m = _nodal(dem, mesh, fac, ff, mth, case["dem"], len(fac.parent), timers)
         with timers.phase("fe"):
             w_m = -model.solve(fn_m).u[:, 2]
         methods[mth] = float(_width_average(mesh.nodes[:, 0], w_m)[1].max())

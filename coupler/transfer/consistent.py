@@ -17,7 +17,7 @@ import numpy as np
 
 from .linear_map import TransferOperator, block_selection, check_parents, concat
 from .quadrature import triangle_rule
-from .shape_functions import shape, shape_grad
+from meshes.shape_functions import shape, shape_grad
 
 # more distinct reference sub-triangles than this: evaluate per facet instead of per pattern
 _MAX_PATTERNS = 64

@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from .linear_map import TransferOperator, block_selection, check_parents, concat
-from .shape_functions import shape, shape_grad
+from meshes.shape_functions import shape, shape_grad
 
 
 def reference_coords(mesh, facets, facet_ids, points, project: bool = True, iterations: int = 10,

@@ -45,7 +45,7 @@ from __future__ import annotations
 import numpy as np
 
 from .linear_map import TransferOperator, block_selection, check_parents, concat
-from .shape_functions import shape, shape_grad
+from meshes.shape_functions import shape, shape_grad
 
 _COEF = {  # (corner const, corner slope, mid const, mid slope, centre)
     "quad8": (-5 / 36, 2 / 9, 1 / 9, 4 / 9, None),

@@ -1,0 +1,77 @@
+"""Accuracy against cost of the seed's beam validation: the same plate under particle beds
+of decreasing particle radius. Prints and writes CSV + PNG (error vs wall time).
+
+    .venv/bin/python benchmarks/accuracy_vs_cost.py [OUT_DIR]
+"""
+import csv
+import json
+import re
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+BASE = (ROOT / "cases" / "beam_validation_quick" / "case.toml").read_text()
+RADII = [0.007, 0.006, 0.005, 0.004, 0.003]  # m
+
+
+def variant(r: float) -> str:
+    from adapters.liggghts_scripts import rayleigh_time
+
+    dt = 0.15 * rayleigh_time(r, 2650.0, 1.0e7, 0.25)
+    t = re.sub(r"\nradius = \S+", f"\nradius = {r}", BASE)
+    t = re.sub(r"\ntimestep = \S+", f"\ntimestep = {dt:.3e}", t)
+    return t.replace('name = "beam_validation_quick"', f'name = "beam_r{1e3 * r:g}mm"')
+
+
+def main(out: Path):
+    sys.path.insert(0, str(ROOT))
+    out.mkdir(parents=True, exist_ok=True)
+    rows = []
+    for r in RADII:
+        case = out / f"r{1e3 * r:g}mm"
+        case.mkdir(exist_ok=True)
+        (case / "case.toml").write_text(variant(r))
+        t0 = time.perf_counter()
+        res = subprocess.run([sys.executable, "-m", "coupler", str(case), "--quiet"], cwd=ROOT,
+                             capture_output=True, text=True)
+        wall = time.perf_counter() - t0
+        if res.returncode:
+            print(res.stderr)
+            continue
+        s = json.loads((case / "results" / "summary.json").read_text())
+        for ct, e in s["element_types"].items():
+            rows.append({"radius_m": r, "element": ct, "particles": s["dem"]["particles_estimated"],
+                         "error_max_deflection": e["error_max_deflection"], "wall_time_s": wall,
+                         "dem_time_s": s["wall_time_s"]["dem"]})
+            print(f"r = {1e3 * r:.0f} mm, {s['dem']['particles_estimated']:6d} particles, {ct:9s}: "
+                  f"error {100 * e['error_max_deflection']:.3f} %, run {wall:.1f} s")
+    with open(out / "accuracy_vs_cost.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.5, 4), dpi=120)
+    for ct, mk in (("triangle6", "o-"), ("quad9", "s-")):
+        sel = [x for x in rows if x["element"] == ct]
+        ax.plot([x["wall_time_s"] for x in sel], [100 * x["error_max_deflection"] for x in sel], mk, label=ct)
+        for x in sel:
+            ax.annotate(f"{x['particles']}", (x["wall_time_s"], 100 * x["error_max_deflection"]), fontsize=7)
+    ax.axhline(1.0, color="k", ls="--", lw=1, label="seed: < 1 %")
+    ax.set_xlabel("wall time of the run [s] (2 cores)")
+    ax.set_ylabel("max-deflection error [%]")
+    ax.set_title("beam validation: accuracy vs cost (labels: particles)")
+    ax.grid(True, alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(out / "accuracy_vs_cost.png")
+    print(f"wrote {out / 'accuracy_vs_cost.csv'} and {out / 'accuracy_vs_cost.png'}")
+
+
+if __name__ == "__main__":
+    main(Path(sys.argv[1]) if len(sys.argv) > 1 else ROOT / "benchmarks" / "results")

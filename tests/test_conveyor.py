@@ -1,0 +1,59 @@
+"""The seed's conveyor scene, reduced variant (cases/three_idlers_quick), two-way coupled
+with real LIGGGHTS and DOLFINx."""
+import json
+
+import pytest
+
+from conftest import ROOT
+
+CASE = ROOT / "cases" / "three_idlers_quick"
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    from conftest import run_cli
+
+    out = tmp_path_factory.mktemp("conveyor") / "results"
+    res = run_cli(CASE, "--out", out, timeout=1200)
+    assert res.returncode == 0, res.stderr[-3000:]
+    return out, json.loads((out / "summary.json").read_text())
+
+
+def test_two_way_iteration_converged(run):
+    _, s = run
+    assert s["status"] == "done" and s["mode"] == "two-way"
+    h = s["history"]
+    assert s["converged"] and len(h) >= 2
+    # The last deflection change is below the case's tolerance: the iteration, not the
+    # iteration limit, ended the run.
+    assert h[-1]["change_displacement"] < 0.03 and h[-1]["change_load"] < 0.03
+    assert all(x["lost_fraction"] <= 0.001 for x in h)
+
+
+def test_vertical_equilibrium_per_idler(run):
+    _, s = run
+    # Sum of vertical roll loads = weight of material and belt per pitch; 3 % (the issue's
+    # bound) covers the time-averaging noise of the DEM load and its fore/aft shift.
+    for name, err in s["metrics"]["equilibrium_error_per_idler"].items():
+        assert abs(err) <= 0.03, (name, err)
+    # The material on the belt is the load cross-section's: every poured particle stayed.
+    assert s["dem"]["particles_on_belt_at_start"] == s["dem"]["particles_requested"]
+
+
+def test_wing_roll_symmetry(run):
+    _, s = run
+    # Left and right wing rolls under a symmetric stream: within 5 % (the issue's bound).
+    for key, rel in s["metrics"]["wing_symmetry"].items():
+        assert rel <= 0.05, (key, rel)
+    b = s["bearing_loads_middle_station_N"]
+    assert abs(b["Fa1"] + b["Fa3"]) <= 0.05 * (b["Fr1a"] + b["Fr1b"])  # mirrored axial loads
+
+
+def test_result_files(run):
+    out, s = run
+    for f in ("bearing_loads.csv", "bearing_loads.txt", "deflection_longitudinal.csv", "deflection_longitudinal.png",
+              "section_midspan.png", "convergence.png", "belt.xdmf", "belt_traction.vtu", "particles.vtu"):
+        assert (out / f).stat().st_size > 0, f
+    assert "Fr2a" in (out / "bearing_loads.txt").read_text()
+    w = s["wall_time_s"]
+    assert 0 <= w["overhead_fraction"] < 1

@@ -11,14 +11,24 @@ class Timers:
     def __init__(self):
         self.t0 = time.perf_counter()
         self.seconds = {p: 0.0 for p in self.PHASES}
+        self._stack: list[list] = []  # [name, start] of the open phases
 
     @contextmanager
     def phase(self, name: str):
-        t = time.perf_counter()
+        """Exclusive timing: a phase opened inside another pauses the outer one."""
+        now = time.perf_counter()
+        if self._stack:
+            outer = self._stack[-1]
+            self.seconds[outer[0]] = self.seconds.get(outer[0], 0.0) + now - outer[1]
+        self._stack.append([name, now])
         try:
             yield
         finally:
-            self.seconds[name] = self.seconds.get(name, 0.0) + time.perf_counter() - t
+            end = time.perf_counter()
+            nm, start = self._stack.pop()
+            self.seconds[nm] = self.seconds.get(nm, 0.0) + end - start
+            if self._stack:
+                self._stack[-1][1] = end
 
     def report(self) -> dict:
         total = time.perf_counter() - self.t0

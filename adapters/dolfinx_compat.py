@@ -8,6 +8,8 @@ functions below and otherwise uses API that is identical in both versions.
 """
 from __future__ import annotations
 
+import logging
+
 import numpy as np
 
 import dolfinx
@@ -15,6 +17,17 @@ import dolfinx.fem.petsc  # noqa: F401  (0.9 no longer imports the petsc submodu
 import ufl
 from dolfinx import fem, io
 from dolfinx import mesh as dmesh
+
+
+class _DropBuildChatter(logging.Filter):
+    """The form JIT compiles through setuptools, which logs every gcc call at INFO on the
+    root logger; a user's progress lines should not drown in them."""
+
+    def filter(self, record):
+        return not (record.name == "root" and record.levelno <= logging.INFO)
+
+
+logging.getLogger().addFilter(_DropBuildChatter())
 
 VERSION = tuple(int(p) for p in dolfinx.__version__.split(".")[:2])
 NEW_API = VERSION >= (0, 8)  # basix.ufl elements, functionspace(), *_options, x.petsc_vec

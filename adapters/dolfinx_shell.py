@@ -230,6 +230,7 @@ class ShellModel:
             + self.c_alpha * KAPPA_SHEAR * t * (G[0] * gu[0] * gv[0] + G[1] * gu[1] * gv[1]) * dxF \
             + (1 - self.c_alpha) * KAPPA_SHEAR * t * (G[0] * gu[0] * gv[0] + G[1] * gu[1] * gv[1]) * dxR \
             + self.c_kd * t * du * dv * dxR
+        self.a_ufl, self.dx_full = a, dxF  # shared with shell_nonlinear (same forms, nonlinear membrane)
         self.a = compat.form(a)
         self.L_sw = compat.form(ufl.dot(self.c_mg, v) * dxF)
         self.area = float(fem.assemble_scalar(compat.form(fem.Constant(msh, compat.SCALAR(1.0)) * dxF)))

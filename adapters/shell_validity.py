@@ -13,6 +13,13 @@ Series: sag / sag_lin - 1 = 7/12 beta^2 (T taken at the idlers) or 1/12 beta^2 (
 at mid-span), beta ~ 4 s with the sag ratio s = sag/a. So the linearised model is within
 1 %: for sag ratios s <= 3.3 % if T is the belt tension at the idlers (take-up tension),
 and s <= 8.7 % if T is the mid-span tension (the catenary of belt-physics.md).
+
+A third case is what a Lagrangian FE model with supports on material nodes and a dead
+take-up traction computes (``tension_at="dead_end"``): the belt length a between the
+supported material points is fixed (the sliding end moves in), the horizontal tension is
+the dead T, so sag = (T / q) (sqrt(1 + beta0^2) - 1), beta0 = q a / (2 T) = 4 s, and
+sag_lin / sag - 1 = (sqrt(1 + beta0^2) - 1) / 2 ~ 4 s^2: within 1 % for s <= 5.0 %.
+:mod:`adapters.shell_nonlinear` reproduces this case (tests/test_shell_nonlinear.py).
 """
 from __future__ import annotations
 
@@ -21,6 +28,8 @@ import math
 
 def catenary_sag(q: float, a: float, T: float, tension_at: str = "idler") -> float:
     """Exact mid-span sag [m] of a span ``a`` [m] under ``q`` [N/m] per belt length, tension T [N]."""
+    if tension_at == "dead_end":  # belt length a between supports fixed, horizontal tension T
+        return T / q * (math.sqrt(1.0 + (q * a / (2.0 * T)) ** 2) - 1.0)
     if tension_at == "mid":
         H = T
     elif tension_at == "idler":
@@ -32,7 +41,7 @@ def catenary_sag(q: float, a: float, T: float, tension_at: str = "idler") -> flo
                 break
             H = H_new
     else:
-        raise ValueError("tension_at is 'idler' or 'mid'")
+        raise ValueError("tension_at is 'idler', 'mid' or 'dead_end'")
     return H / q * (math.cosh(q * a / (2.0 * H)) - 1.0)
 
 

@@ -33,7 +33,7 @@ from ..errors import StabilityError
 from ..progress import Progress
 from ..results import plot_lines, write_csv, write_summary
 from ..timing import Timers
-from .plate_validation import _keep_in_period, _validate
+from .common import keep_in_period, nodal_forces, validate
 from .belt_output import write_belt_vtk, write_particles_vtk, plot_history
 
 G = 9.81
@@ -115,8 +115,8 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False) -> None:
         bm = belt_mesh(b["width"], a, b["spans"], b["troughing_angle_deg"], b["centre_roll"], gap=b["roll_gap"],
                        h=b["element_size"], layer=b["idler_layer"], cell_type=b["cell_type"])
         mesh = bm.mesh
-        fac0 = _keep_in_period(facets_from_mesh(mesh, split=tr["split"], offset=t / 2), scene)
-        _validate(fac0, scene.box, "the undeformed belt")
+        fac0 = keep_in_period(facets_from_mesh(mesh, split=tr["split"], offset=t / 2), scene)
+        validate(fac0, scene.box, "the undeformed belt")
         stl0 = _write(out, 0, fac0)
     nf = len(fac0.parent)
     with timers.phase("fe"):
@@ -154,7 +154,7 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False) -> None:
                 ff = dem.average_forces(d["average_time"], d["sample_interval"], nf)
             prog.phase_done(d["average_time"])
             with timers.phase("transfer"):
-                fn = transfer.nodal_forces(mesh, fac, ff.mean, method=tr["method"])
+                fn = nodal_forces(dem, mesh, fac, ff, tr["method"], d, nf, timers)
             with timers.phase("fe"):
                 sol = model.solve(fn, self_weight=True)
             u_new, w_used = relax.update(u, sol.u) if it > 1 else (sol.u.copy(), 1.0)
@@ -162,7 +162,10 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False) -> None:
             ch = convergence.change(u_new, u, total, f_old if f_old is not None else np.zeros(3))
             with timers.phase("io"):
                 lost = _lost(dem, fac, inserted, on_belt, r)
+            mid_loads = next(x for x in bearing_loads(sol.reactions, mesh.nodes, bm.rolls)
+                             if x["station"] == bm.n_spans // 2)
             history.append({"iteration": it, "total_force_N": total, "total_force_std_N": ff.std_total,
+                            "bearing_loads_middle_N": {k: mid_loads[k] for k in TABLE1_KEYS},
                             "samples": ff.n_samples, "sag_mid_m": _mid_sag(mesh, sol.u, a),
                             "w_max_m": float(-sol.u[:, 2].min()), "relaxation_factor": w_used,
                             "change_displacement": ch.displacement if it > 1 else None,
@@ -187,9 +190,9 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False) -> None:
             for stage in jumps.stages(u, u_new, r, d["max_jump"]):
                 n_swaps += 1
                 with timers.phase("io"):
-                    fac = _keep_in_period(facets_from_mesh(mesh.displaced(stage), split=tr["split"], offset=t / 2),
+                    fac = keep_in_period(facets_from_mesh(mesh.displaced(stage), split=tr["split"], offset=t / 2),
                                           scene)
-                    _validate(fac, scene.box, f"iteration {it}, swap {n_swaps}")
+                    validate(fac, scene.box, f"iteration {it}, swap {n_swaps}")
                     path = _write(out, n_swaps, fac)
                 with timers.phase("dem"):
                     dem.swap(path.name, nf, surface_vel=vel, relax=d["relax_time"] / 4, label="swap")
@@ -314,6 +317,11 @@ def _results(case, out, summary, bm, model, sol, belt_only, ff, fac, parts, hist
         "material_line_load_kg_per_m": mG, "belt_line_load_kg_per_m": mB,
         "load_cross_section_on_belt_m2": mG / m["bulk_density"],
         "final_change_displacement": history[-1]["change_displacement"],
+        # Iteration 1 is the one-way answer (rigid belt): what two-way coupling changed.
+        "one_way_sag_mid_span_m": history[0]["sag_mid_m"],
+        "one_way_bearing_loads_middle_N": history[0]["bearing_loads_middle_N"],
+        "two_way_vs_one_way_Fr2a": (mid["Fr2a"] - history[0]["bearing_loads_middle_N"]["Fr2a"])
+        / history[0]["bearing_loads_middle_N"]["Fr2a"],
         "final_change_load": history[-1]["change_load"],
     }
     text = analytic.format_baseline_table(table, sim)

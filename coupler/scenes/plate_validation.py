@@ -16,13 +16,13 @@ import numpy as np
 
 from adapters.liggghts_adapter import LiggghtsDEM
 from adapters.liggghts_scripts import DemMaterial, DemScene, rayleigh_time
-from meshes.facets import FacetError, facets_from_mesh, validate_facets
+from meshes.facets import facets_from_mesh
 from meshes.plate_geometry import plate_mesh
 from meshes.stl import write_facet_map, write_stl
 
 from .. import transfer
+from .common import keep_in_period, nodal_forces, validate
 from ..coupling import convergence, jumps, relaxation
-from ..errors import MeshError
 from ..progress import Progress
 from ..results import plot_lines, write_csv, write_summary
 from ..timing import Timers
@@ -82,7 +82,7 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False) -> None:
         for ct in p["cell_types"]:
             meshes[ct] = plate_mesh(L, W, p["element_size"], ct)
             facets[ct] = facets_from_mesh(meshes[ct], split=tr["split"], offset=h / 2)
-            _validate(facets[ct], scene.box, path_hint=ct)
+            validate(facets[ct], scene.box, path_hint=ct)
             stls[ct] = _write_belt(out, ct, 0, facets[ct])
 
     material = ShellMaterial.isotropic(p["youngs_modulus"], p["poisson_ratio"], h, mass_per_area=0.0)
@@ -125,22 +125,6 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False) -> None:
         _plot(out, case, summary)
 
 
-def _keep_in_period(fac, scene):
-    """A periodic DEM box is the plate itself: in-plane shell displacements (nm, from
-    friction) would push edge vertices out of it, so they are clipped to the period."""
-    for ax, per in enumerate(scene.periodic):
-        if per:
-            np.clip(fac.vertices[:, :, ax], scene.box[ax, 0], scene.box[ax, 1], out=fac.vertices[:, :, ax])
-    return fac
-
-
-def _validate(fac, box, path_hint):
-    try:
-        validate_facets(fac, box=box)
-    except FacetError as exc:
-        raise MeshError(f"the belt STL for {path_hint} would be altered by LIGGGHTS: {exc}") from None
-
-
 def _phase_work(info, d):
     ph = info.get("phase", "")
     return d["settle_time"] if ph == "settle" else d["average_time"]
@@ -180,7 +164,7 @@ def _couple(case, out, ct, mesh, fac, model, dem, timers, prog) -> dict:
             ff = dem.average_forces(d["average_time"], d["sample_interval"], nf, label="average")
         prog.phase_done(d["average_time"])
         with timers.phase("transfer"):
-            fn = _nodal(dem, mesh, fac, ff, tr["method"], d, nf, timers)
+            fn = nodal_forces(dem, mesh, fac, ff, tr["method"], d, nf, timers)
         with timers.phase("fe"):
             sol = model.solve(fn)
         u_new, w_used = relax.update(u, sol.u) if it > 1 else (sol.u.copy(), 1.0)
@@ -200,9 +184,9 @@ def _couple(case, out, ct, mesh, fac, model, dem, timers, prog) -> dict:
         for stage in jumps.stages(u, u_new, r, d["max_jump"]):
             n_swaps += 1
             with timers.phase("io"):
-                f2 = _keep_in_period(facets_from_mesh(mesh.displaced(stage), split=tr["split"], offset=h / 2),
+                f2 = keep_in_period(facets_from_mesh(mesh.displaced(stage), split=tr["split"], offset=h / 2),
                                      dem.scene)
-                _validate(f2, dem.scene.box, path_hint=f"{ct} iteration {it}")
+                validate(f2, dem.scene.box, path_hint=f"{ct} iteration {it}")
                 path = _write_belt(out, ct, n_swaps, f2)
             with timers.phase("dem"):
                 dem.swap(path.name, nf, relax=d["relax_time"] / max(1, n_swaps), label=f"{ct} swap")
@@ -211,16 +195,6 @@ def _couple(case, out, ct, mesh, fac, model, dem, timers, prog) -> dict:
     sol, fn, ff = last
     return {"iterations": len(history), "converged": bool(done), "history": history,
             "_sol": sol, "_fn": fn, "_ff": ff, "_u": u}
-
-
-def _nodal(dem, mesh, fac, ff, method, d, nf, timers):
-    """Nodal forces by `method`; 'contact' samples the contacts over one more window."""
-    if method != "contact":
-        return transfer.nodal_forces(mesh, fac, ff.mean, method=method)
-    with timers.phase("dem"):
-        cs = dem.average_contacts(d["average_time"], d["sample_interval"], nf)
-    return transfer.nodal_forces(mesh, fac, method="contact",
-                                 contacts=transfer.Contacts(cs.facet, cs.point, cs.force))
 
 
 def _compare(case, out, ct, mesh, fac, model, res, timers, dem) -> dict:
@@ -262,7 +236,7 @@ def _compare(case, out, ct, mesh, fac, model, res, timers, dem) -> dict:
         if mth in methods:
             continue
         with timers.phase("transfer"):
-            fn_m = _nodal(dem, mesh, fac, ff, mth, case["dem"], len(fac.parent), timers)
+            fn_m = nodal_forces(dem, mesh, fac, ff, mth, case["dem"], len(fac.parent), timers)
         with timers.phase("fe"):
             w_m = -model.solve(fn_m).u[:, 2]
         methods[mth] = float(_width_average(mesh.nodes[:, 0], w_m)[1].max())

@@ -31,9 +31,12 @@ Formulation (one cell type per model: ``triangle6`` or ``quad9`` of a :class:`Sh
   point (exact on flat facets, which is what the belt meshes are), transverse shear
   e3 . grad u . e_a + (theta x e3) . e_a, drilling strain theta.e3 - in-plane rotation,
   penalised with a small stiffness ``drill * G_LT * t`` (Hughes–Brezzi type).
-* shear locking: transverse shear and drilling energies are integrated with the reduced
-  rule (3 points on triangles, 2x2 Gauss on quads), everything else with the full rule
-  (degree 4). Constraint counting: P2+B3 has 3 nodes per triangle (9 bending dofs vs 6
+* shear locking: the transverse shear energy is integrated with the reduced rule (3
+  points on triangles, 2x2 Gauss on quads), everything else - the drilling penalty
+  included - with the full rule (degree 4). (With the drilling penalty on the reduced
+  rule too, K had spurious zero-energy drilling modes - 45 on a 20 x 2 Q9 strip - so the
+  rotations carried arbitrary null-space components, up to 1e6 rad on a troughed belt;
+  displacements and reactions were unaffected, Newton in shell_nonlinear was not.) Constraint counting: P2+B3 has 3 nodes per triangle (9 bending dofs vs 6
   shear constraints), Q9 has 4 nodes per quad (12 vs 8): ratio 1.5, lock-free; the
   Navier tests at a/h = 1000 demonstrate it.
 * pre-tension T [N] along e1, spread over the belt width B (``width``, default mesh area
@@ -55,6 +58,26 @@ Formulation (one cell type per model: ``triangle6`` or ``quad9`` of a :class:`Sh
   Prescribed non-zero displacements are not supported.
 * K is assembled and LU-factorised once (MUMPS when PETSc has it); every ``solve`` is a
   forward/back substitution.
+
+Validity of the linearisation (measured with :mod:`adapters.shell_nonlinear`, the same
+shell with the Green–Lagrange membrane strain, dead take-up traction, solved by Newton;
+tests/test_shell_nonlinear.py). Sag ratio s = q a / (8 T) (linear sag over the span):
+
+* flexible strip, pinned, one end sliding under the dead T (supports on material points,
+  as in this model): the nonlinear sag follows the exact catenary with horizontal tension
+  T to 2e-4 (the EI correction) up to s = 10 %; the linear sag is too large by
+  1e-4, 4e-4, 1.6e-3, 3.6e-3, 6.4e-3, 9.9e-3, 1.9e-2, 3.9e-2 at s = 0.5, 1, 2, 3, 4, 5,
+  7, 10 % (~ 4 s^2): **within 1 % up to s = 5.0 %** (closed form 5.02 %,
+  ``shell_validity.sag_ratio_limit(tension_at="dead_end")``). For a fixed idler pitch the
+  closed forms give 3.3 % (T = tension at the idlers, a belt wrapping free-rolling idlers)
+  and 8.7 % (T = mid-span tension); a model whose supports move with the material
+  cannot represent a fixed pitch, so 3.3 % is the conservative figure for a real belt.
+* troughed seed belt (B = 0.8 m, a = 1 m, 30 deg, E_L t / N0 ~ 1.4e4, radial roll
+  supports) under self-weight, s = 0.32 %: centre sag 2e-4, roll forces 9e-4, but the
+  wing-edge deflection 4.8e-3 off the nonlinear one - growing linearly with the load (the
+  non-uniform sag across the trough stretches the axially stiff belt unevenly and
+  redistributes the tension over the width), so local wing deflections leave 1 % at about
+  twice the self-weight (s ~ 0.7 %), roll forces at about s ~ 4 % (0.8 % at s = 3.2 %).
 """
 from __future__ import annotations
 
@@ -72,8 +95,8 @@ from meshes.shell_mesh import ShellMesh
 from . import dolfinx_compat as compat
 
 KAPPA_SHEAR = 5.0 / 6.0  # shear correction factor of a homogeneous section
-Q_FULL = 4  # quadrature degree of membrane, bending, prestress and loads
-Q_REDUCED = 2  # transverse shear + drilling (3-point rule / 2x2 Gauss)
+Q_FULL = 4  # quadrature degree of membrane, bending, drilling, prestress and loads
+Q_REDUCED = 2  # transverse shear (3-point rule / 2x2 Gauss)
 
 
 @dataclass
@@ -229,7 +252,7 @@ class ShellModel:
             + self.c_N0 * ufl.dot(ufl.dot(ufl.grad(v), e1), ufl.dot(ufl.grad(u), e1)) * dxF \
             + self.c_alpha * KAPPA_SHEAR * t * (G[0] * gu[0] * gv[0] + G[1] * gu[1] * gv[1]) * dxF \
             + (1 - self.c_alpha) * KAPPA_SHEAR * t * (G[0] * gu[0] * gv[0] + G[1] * gu[1] * gv[1]) * dxR \
-            + self.c_kd * t * du * dv * dxR
+            + self.c_kd * t * du * dv * dxF
         self.a_ufl, self.dx_full = a, dxF  # shared with shell_nonlinear (same forms, nonlinear membrane)
         self.a = compat.form(a)
         self.L_sw = compat.form(ufl.dot(self.c_mg, v) * dxF)

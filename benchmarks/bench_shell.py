@@ -10,16 +10,23 @@ import time
 import numpy as np
 
 from adapters.dolfinx_shell import ShellMaterial, ShellModel, Support
-from meshes.belt_geometry import belt_mesh
+from meshes.belt_geometry import belt_mesh, radial_direction
 
 
-def main(h=0.042):
+def main(h=0.042, radial=1.0):
+    """radial = 1: rolls support the belt along their radius only (the conveyor case's
+    default, belt.roll_support = 'radial'); 0: held in y and z ('fixed')."""
     t0 = time.perf_counter()
     bm = belt_mesh(0.8, 1.0, 3, 30.0, 0.315, gap=0.01, h=h, layer=0.1, h_layer=h / 2, cell_type="quad9")
     t_mesh = time.perf_counter() - t0
     mat = ShellMaterial(E_L=1.2e10, E_T=1e8, G_LT=3e7, G_13=1e7, G_23=1e7, nu_LT=0.3,
                         thickness=0.015, mass_per_area=33.0)
-    sup = [Support(r.nodes, (1, 2)) for r in bm.rolls] + [Support(bm.roll(0, 2).nodes, (0,))]
+    if radial:
+        sup = [Support(r.nodes, direction=radial_direction(r)) for r in bm.rolls]
+    else:
+        sup = [Support(r.nodes, (1, 2)) for r in bm.rolls]
+    sup += [Support(bm.roll(0, 2).nodes[:1], (0,))]
+    print("roll support:", "radial (u . n = 0)" if radial else "fixed (u_y = u_z = 0)")
     model = ShellModel(bm.mesh, mat, sup, tension=10e3)
     tm = model.timings
     print(f"nodes {len(bm.mesh.nodes)}, cells {bm.mesh.n_cells}, dofs {model.n_dofs}, solver {model.solver_name}")

@@ -87,7 +87,8 @@ def test_small_load_matches_linear_strip():
     # first-order fields agree; the axial pull-in of the sliding end is second order (zero
     # in the linear model): the chord shortening of the parabola, 8 w_mid^2 / (3 L)
     assert _rel(nl.u[:, 1:], lin.u[:, 1:]) < 1e-3
-    assert _rel(nl.rotations, lin.rotations) < 1e-3
+    assert _rel(nl.rotations[:, :2], lin.rotations[:, :2]) < 1e-3  # theta_z (drilling) is second order
+    assert np.abs(nl.rotations[:, 2]).max() < 1e-2 * np.abs(lin.rotations).max()
     w_mid = -nl.u[mid, 2].mean()
     right = np.abs(model.mesh.nodes[:, 0] - L) < 1e-9
     assert -nl.u[right, 0].mean() == pytest.approx(8 * w_mid ** 2 / (3 * L), rel=0.05)
@@ -107,14 +108,21 @@ def test_small_load_matches_linear_troughed_belt():
     for st in (0, bm.n_spans):
         sup.append(Support(bm.station_nodes(st), (), rotations=(1, 2)))
     model = NonlinearShellModel(bm.mesh, mat, sup, tension=10e3)
-    nl, lin = model.solve(self_weight=True), model.solve_linear(self_weight=True)
+    sw = model.self_weight_vector()
+    F = 0.1 * sw[model.node_dofs[:, :3]]  # a tenth of the self-weight (quad9: all dofs nodal)
+    nl, lin = model.solve(F), model.solve_linear(F)
     # transverse (y, z) displacements are first order; u_x is dominated by the second-order
-    # pull-in (~ 8 w^2 / 3a, below 1 % of max |u| here)
+    # pull-in (~ 8 w^2 / 3a). The largest difference is at the wing edges and grows
+    # linearly with the load (observed 4.8e-4 here, 4.8e-3 at the full self-weight): the
+    # non-uniform sag across the trough stretches the axially stiff belt (E_L t / N0 ~ 1.4e4)
+    # differently and redistributes the tension over the width.
     assert _rel(nl.u[:, 1:], lin.u[:, 1:]) < 1e-3
     assert np.abs(nl.u[:, 0] - lin.u[:, 0]).max() < 1e-2 * np.abs(lin.u).max()
+    assert _rel(nl.rotations, lin.rotations) < 1e-2  # rotations: differences mostly drilling/x
     assert _rel(nl.reactions, lin.reactions) < 1e-3
-    W = -model.weight[2]
+    W = -0.1 * model.weight[2]
     assert nl.reactions[:, 2].sum() == pytest.approx(W, rel=1e-8)  # global equilibrium (dead loads)
+    assert nl.timings["newton_iterations"] <= 8
 
 
 def test_exact_reference_limits():

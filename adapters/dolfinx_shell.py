@@ -32,11 +32,18 @@ Formulation (one cell type per model: ``triangle6`` or ``quad9`` of a :class:`Sh
   e3 . grad u . e_a + (theta x e3) . e_a, drilling strain theta.e3 - in-plane rotation,
   penalised with a small stiffness ``drill * G_LT * t`` (Hughes–Brezzi type).
 * shear locking: the transverse shear energy is integrated with the reduced rule (3
-  points on triangles, 2x2 Gauss on quads), everything else - the drilling penalty
-  included - with the full rule (degree 4). (With the drilling penalty on the reduced
-  rule too, K had spurious zero-energy drilling modes - 45 on a 20 x 2 Q9 strip - so the
-  rotations carried arbitrary null-space components, up to 1e6 rad on a troughed belt;
-  displacements and reactions were unaffected, Newton in shell_nonlinear was not.) Constraint counting: P2+B3 has 3 nodes per triangle (9 bending dofs vs 6
+  points on triangles, 2x2 Gauss on quads), everything else with the full rule (degree
+  4), except the drilling penalty, which is integrated exactly: degree 4 on Q9 (3x3
+  Gauss), degree 6 on P2+B3 triangles (theta_z is cubic there). theta_z enters K only
+  through the drilling penalty (an L2 term), so any rule that does not integrate the
+  theta_z mass exactly can leave theta_z fields that vanish at every quadrature point,
+  i.e. zero-energy modes of K: on the reduced rule 45 of them on a 20 x 2 Q9 strip (up
+  to 1e6 rad on a troughed belt); on the 6-point degree-4 rule one global P2+B3 mode
+  (vertex : midside : bubble values 0.239 : -0.398 : 0.885, the symmetric kernel of the
+  rule) - K singular, and the LU solve, hence Newton in shell_nonlinear, left an
+  arbitrary, solver-dependent amount of it in theta_z (1e-5 rad with DOLFINx 0.5.2,
+  1e-4 with 0.9 on the tensioned triangle strip). Displacements and reactions are
+  unaffected by such modes. Constraint counting: P2+B3 has 3 nodes per triangle (9 bending dofs vs 6
   shear constraints), Q9 has 4 nodes per quad (12 vs 8): ratio 1.5, lock-free; the
   Navier tests at a/h = 1000 demonstrate it.
 * pre-tension T [N] along e1, spread over the belt width B (``width``, default mesh area
@@ -95,8 +102,11 @@ from meshes.shell_mesh import ShellMesh
 from . import dolfinx_compat as compat
 
 KAPPA_SHEAR = 5.0 / 6.0  # shear correction factor of a homogeneous section
-Q_FULL = 4  # quadrature degree of membrane, bending, drilling, prestress and loads
+Q_FULL = 4  # quadrature degree of membrane, bending, prestress and loads
 Q_REDUCED = 2  # transverse shear (3-point rule / 2x2 Gauss)
+# drilling penalty: exact for the theta_z mass (P2+B3: cubic^2; Q9: 3x3 Gauss is exact);
+# the 6-point degree-4 triangle rule leaves one zero-energy theta_z mode (module docstring)
+Q_DRILL = {"triangle6": 6, "quad9": 4}
 
 
 @dataclass
@@ -247,12 +257,13 @@ class ShellModel:
         ev, kv, gv, dv = _strains(v, ph, e1, e2, e3)
         dxF = ufl.dx(domain=msh, metadata={"quadrature_degree": Q_FULL})
         dxR = ufl.dx(domain=msh, metadata={"quadrature_degree": Q_REDUCED})
+        dxD = ufl.dx(domain=msh, metadata={"quadrature_degree": Q_DRILL[cell_type]})
         t, Q, G = self.c_t, self.c_Q, self.c_G
         a = (t * ufl.dot(ev, ufl.dot(Q, eu)) + t ** 3 / 12 * ufl.dot(kv, ufl.dot(Q, ku))) * dxF \
             + self.c_N0 * ufl.dot(ufl.dot(ufl.grad(v), e1), ufl.dot(ufl.grad(u), e1)) * dxF \
             + self.c_alpha * KAPPA_SHEAR * t * (G[0] * gu[0] * gv[0] + G[1] * gu[1] * gv[1]) * dxF \
             + (1 - self.c_alpha) * KAPPA_SHEAR * t * (G[0] * gu[0] * gv[0] + G[1] * gu[1] * gv[1]) * dxR \
-            + self.c_kd * t * du * dv * dxF
+            + self.c_kd * t * du * dv * dxD
         self.a_ufl, self.dx_full = a, dxF  # shared with shell_nonlinear (same forms, nonlinear membrane)
         self.a = compat.form(a)
         self.L_sw = compat.form(ufl.dot(self.c_mg, v) * dxF)

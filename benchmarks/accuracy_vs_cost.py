@@ -13,16 +13,18 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 BASE = (ROOT / "cases" / "beam_validation_quick" / "case.toml").read_text()
-RADII = [0.007, 0.006, 0.005, 0.004, 0.003]  # m
+RADII = [0.007, 0.006, 0.005, 0.004]  # m
+SEEDS = [15485863, 32452867, 49979693]  # independent beds: one bed is one random sample
 
 
-def variant(r: float) -> str:
+def variant(r: float, seed: int) -> str:
     from adapters.liggghts_scripts import rayleigh_time
 
     dt = 0.15 * rayleigh_time(r, 2650.0, 1.0e7, 0.25)
     t = re.sub(r"\nradius = \S+", f"\nradius = {r}", BASE)
     t = re.sub(r"\ntimestep = \S+", f"\ntimestep = {dt:.3e}", t)
-    return t.replace('name = "beam_validation_quick"', f'name = "beam_r{1e3 * r:g}mm"')
+    t = t.replace("[particles]\n", f"[particles]\nseed = {seed}\n")
+    return t.replace('name = "beam_validation_quick"', f'name = "beam_r{1e3 * r:g}mm_s{seed}"')
 
 
 def main(out: Path):
@@ -30,9 +32,10 @@ def main(out: Path):
     out.mkdir(parents=True, exist_ok=True)
     rows = []
     for r in RADII:
-        case = out / f"r{1e3 * r:g}mm"
+      for seed in SEEDS:
+        case = out / f"r{1e3 * r:g}mm_s{seed}"
         case.mkdir(exist_ok=True)
-        (case / "case.toml").write_text(variant(r))
+        (case / "case.toml").write_text(variant(r, seed))
         t0 = time.perf_counter()
         res = subprocess.run([sys.executable, "-m", "coupler", str(case), "--quiet"], cwd=ROOT,
                              capture_output=True, text=True)
@@ -42,7 +45,7 @@ def main(out: Path):
             continue
         s = json.loads((case / "results" / "summary.json").read_text())
         for ct, e in s["element_types"].items():
-            rows.append({"radius_m": r, "element": ct, "particles": s["dem"]["particles_estimated"],
+            rows.append({"radius_m": r, "seed": seed, "element": ct, "particles": s["dem"]["particles_estimated"],
                          "error_max_deflection": e["error_max_deflection"], "wall_time_s": wall,
                          "dem_time_s": s["wall_time_s"]["dem"]})
             print(f"r = {1e3 * r:.0f} mm, {s['dem']['particles_estimated']:6d} particles, {ct:9s}: "
@@ -56,16 +59,32 @@ def main(out: Path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    import numpy as np
+
     fig, ax = plt.subplots(figsize=(6.5, 4), dpi=120)
-    for ct, mk in (("triangle6", "o-"), ("quad9", "s-")):
+    summary = []
+    for ct, mk, col in (("triangle6", "o", "C0"), ("quad9", "s", "C1")):
         sel = [x for x in rows if x["element"] == ct]
-        ax.plot([x["wall_time_s"] for x in sel], [100 * x["error_max_deflection"] for x in sel], mk, label=ct)
-        for x in sel:
-            ax.annotate(f"{x['particles']}", (x["wall_time_s"], 100 * x["error_max_deflection"]), fontsize=7)
+        ax.plot([x["wall_time_s"] for x in sel], [100 * x["error_max_deflection"] for x in sel], mk,
+                color=col, alpha=0.35, ms=4)
+        pts = []
+        for r in RADII:
+            g = [x for x in sel if x["radius_m"] == r]
+            if g:
+                t = float(np.mean([x["wall_time_s"] for x in g]))
+                rms = float(np.sqrt(np.mean([x["error_max_deflection"] ** 2 for x in g])))
+                pts.append((t, 100 * rms, g[0]["particles"]))
+                summary.append(f"{ct:9s} r = {1e3 * r:.0f} mm ({g[0]['particles']} particles): rms error "
+                               f"{100 * rms:.3f} % over {len(g)} beds, max {100 * max(x['error_max_deflection'] for x in g):.3f} %, "
+                               f"mean run {t:.1f} s")
+        ax.plot([p[0] for p in pts], [p[1] for p in pts], mk + "-", color=col, label=f"{ct}: rms over {len(SEEDS)} beds")
+        for t, e, n in pts:
+            ax.annotate(f"{n}", (t, e), fontsize=7)
+    print("\n".join(summary))
     ax.axhline(1.0, color="k", ls="--", lw=1, label="seed: < 1 %")
     ax.set_xlabel("wall time of the run [s] (2 cores)")
     ax.set_ylabel("max-deflection error [%]")
-    ax.set_title("beam validation: accuracy vs cost (labels: particles)")
+    ax.set_title("beam validation: accuracy vs cost (labels: particles; dots: single beds)")
     ax.grid(True, alpha=0.3)
     ax.legend()
     fig.tight_layout()

@@ -97,6 +97,23 @@ def test_small_load_matches_linear_strip():
     assert 1 <= nl.timings["newton_iterations"] <= 10
 
 
+@pytest.mark.parametrize("cell_type", ["triangle6", "quad9"])
+def test_strip_stiffness_has_no_zero_energy_mode(cell_type):
+    # theta_z enters K only through the drilling penalty: a quadrature rule that does not
+    # integrate the theta_z mass exactly leaves zero-energy drilling modes, and the LU solve
+    # (and Newton) then returns an arbitrary, solver-dependent amount of them. The 6-point
+    # degree-4 rule did so on P2+B3 triangles (one global mode, eigenvalue ~1e-8 next to
+    # its slowly modulated copies 8.2e-3 k^2); exact (degree-6) drilling: lowest 1.55
+    t = 0.01
+    Eb = 12 * 100.0 / (b * t ** 3)
+    mat = ShellMaterial(Eb, Eb, Eb / 2, Eb / 2, Eb / 2, 0.0, t, mass_per_area=100.0 / b / G_ACC)
+    model, _ = _strip(mat, cell_type)
+    K = model.K_full.convert("dense").getDenseArray()
+    free = np.setdiff1d(np.arange(model.n_dofs), model.bc_dofs)
+    w = np.linalg.eigvalsh(K[np.ix_(free, free)])
+    assert w[0] > 0.5  # observed 1.55 (triangle6), 1.57 (quad9); max ~1e9
+
+
 def test_small_load_matches_linear_troughed_belt():
     # one troughed span on radial (direction) roll supports, self-weight: s = q a / 8T = 0.3 %
     mat = ShellMaterial(E_L=1.2e10, E_T=1e8, G_LT=3e7, G_13=1e7, G_23=1e7, nu_LT=0.3,

@@ -48,8 +48,11 @@ def plot_history(path, history):
     ax[1].set_xlabel("coupling iteration")
     ax[1].set_ylabel("relative change")
     ax[1].legend()
+    from matplotlib.ticker import MaxNLocator
+
     for a in ax:
         a.grid(True, alpha=0.3)
+        a.xaxis.set_major_locator(MaxNLocator(integer=True))
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)

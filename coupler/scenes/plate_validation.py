@@ -231,7 +231,11 @@ def _compare(case, out, ct, mesh, fac, model, res, timers, dem) -> dict:
                "n_nodes": len(mesh.nodes), "n_cells": mesh.n_cells, "n_facets": len(fac.parent),
                "fe_dofs": getattr(model, "n_dofs", None), "method": tr["method"]}
     cols = {"x": xg, "w_dem": wl_dem, "w_uniform": wl_uni, "w_closed_form": cf}
-    methods = {tr["method"]: float(wl_dem.max())}
+    # Each method is judged against the uniform pressure of its own total force: the FE
+    # model is linear, and 'contact' samples another window whose total differs slightly.
+    fz_main = res["_fn"][:, 2].sum()
+    methods = {tr["method"]: {"w_max_m": float(wl_dem.max()), "total_force_z_N": float(fz_main),
+                              "error_max_deflection": out_res["error_max_deflection"]}}
     for mth in tr["compare"]:
         if mth in methods:
             continue
@@ -239,10 +243,12 @@ def _compare(case, out, ct, mesh, fac, model, res, timers, dem) -> dict:
             fn_m = nodal_forces(dem, mesh, fac, ff, mth, case["dem"], len(fac.parent), timers)
         with timers.phase("fe"):
             w_m = -model.solve(fn_m).u[:, 2]
-        methods[mth] = float(_width_average(mesh.nodes[:, 0], w_m)[1].max())
-        cols[f"w_{mth}"] = _width_average(mesh.nodes[:, 0], w_m)[1]
-    out_res["methods"] = {k: {"w_max_m": v, "error_max_deflection": abs(v - wl_uni.max()) / wl_uni.max()}
-                          for k, v in methods.items()}
+        wl_m = _width_average(mesh.nodes[:, 0], w_m)[1]
+        ref = wl_uni.max() * fn_m[:, 2].sum() / fz_main
+        methods[mth] = {"w_max_m": float(wl_m.max()), "total_force_z_N": float(fn_m[:, 2].sum()),
+                        "error_max_deflection": float(abs(wl_m.max() - ref) / ref)}
+        cols[f"w_{mth}"] = wl_m
+    out_res["methods"] = methods
     with timers.phase("io"):
         write_csv(out / f"deflection_{ct}.csv", cols, {k: "m" for k in cols})
         if case["output"]["vtk"]:

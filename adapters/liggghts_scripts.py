@@ -119,7 +119,9 @@ def pour(scene: DemScene) -> list[str]:
         f"fix pts all particletemplate/sphere 15485867 atom_type 1 density constant {m.density:.9g} radius constant {m.radius:.9g}",
         "fix pdd all particledistribution/discrete 32452843 1 pts 1.0",
         f"fix ins all insert/pack seed {scene.seed} distributiontemplate pdd insert_every once "
-        "overlapcheck yes all_in yes " + (f"particles_in_region {scene.fill_count}" if scene.fill_count
+        # In a periodic box all_in would keep every centre r away from the seams and leave
+        # a gap in the poured bed there; periodic insertion wraps particles instead.
+        "overlapcheck yes all_in " + ("no " if any(scene.periodic) else "yes ") + (f"particles_in_region {scene.fill_count}" if scene.fill_count
                                           else f"volumefraction_region {scene.fill_fraction:.6g}")
         + " region fill",
     ]

@@ -57,3 +57,18 @@ def test_result_files(run):
     assert "Fr2a" in (out / "bearing_loads.txt").read_text()
     w = s["wall_time_s"]
     assert 0 <= w["overhead_fraction"] < 1
+
+
+def test_one_way_mode(tmp_path, cli):
+    """Rigid belt: loads once, deflection once; no shape is sent back to the DEM."""
+    case = tmp_path / "case"
+    case.mkdir()
+    text = (CASE / "case.toml").read_text().replace('mode = "two-way"', 'mode = "one-way"')
+    (case / "case.toml").write_text(text)
+    res = cli(case, "--quiet")
+    assert res.returncode == 0, res.stderr[-2000:]
+    s = json.loads((case / "results" / "summary.json").read_text())
+    assert s["mode"] == "one-way" and s["iterations"] == 1 and s["converged"] is None
+    assert s["history"][0]["swaps"] == 0
+    assert not list((case / "results" / "dem").glob("belt_001.stl"))
+    assert abs(s["metrics"]["equilibrium_error_per_idler"]["middle"]) <= 0.03

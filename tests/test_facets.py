@@ -163,3 +163,17 @@ def test_liggghts_reads_all_facets(tmp_path, binary, per_element):
     stl = tmp_path / "belt.stl"
     write_stl(stl, f, binary=binary, solid_per_element=per_element)
     assert _liggghts_count(tmp_path, stl) == len(f)
+
+
+def test_scene_turns_a_bad_facet_into_a_user_error():
+    """A mesh LIGGGHTS would silently alter stops the run with a one-paragraph MeshError."""
+    from coupler.errors import MeshError, UserError
+    from coupler.scenes.common import validate
+    from meshes.facets import FacetMesh
+
+    v = np.array([[[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 0, 0], [1, 0, 0], [2, 0, 0]]], float)  # 2nd: collinear
+    fac = FacetMesh(v, np.array([0, 1]), np.array([0, 0]), np.zeros((2, 3, 2)))
+    with pytest.raises(MeshError) as err:
+        validate(fac, np.array([[-1, 3], [-1, 3], [-1, 3]]), "the test belt")
+    assert isinstance(err.value, UserError)
+    assert "facet 1" in str(err.value) and "the test belt" in str(err.value)

@@ -206,7 +206,7 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False) -> None:
         dem.close()
         timers.seconds["dem"] -= dem.parse_time
         timers.seconds["io"] += dem.parse_time
-    summary["converged"] = bool(done)
+    summary["converged"] = bool(done) if cp["mode"] == "two-way" else None  # one-way: nothing to converge
     summary["iterations"] = len(history)
     summary["mode"] = cp["mode"]
     with timers.phase("io"):
@@ -220,8 +220,8 @@ def _pct(v):
 
 def _work(info, d):
     ph = info.get("phase", "")
-    return {"settle": d["settle_time"], "belt start": d["accelerate_time"], "relax": d["relax_time"]}.get(
-        ph, d["average_time"])
+    return {"settle": d["settle_time"], "belt start": d["accelerate_time"], "relax": d["relax_time"],
+            "swap": d["relax_time"] / 4}.get(ph, d["average_time"])
 
 
 def _write(out, k, fac):

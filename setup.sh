@@ -23,9 +23,12 @@ if [ ! -x "$VENV/bin/python" ]; then
     echo "setup: creating virtual environment $VENV"
     /usr/bin/python3 -m venv --system-site-packages "$VENV"
 fi
+# The editable install records the package layout: redo it when pyproject.toml or the set
+# of packages changes, not otherwise.
 stamp="$VENV/.coupler-installed"
-if [ ! -f "$stamp" ] || [ "$HERE/pyproject.toml" -nt "$stamp" ]; then
+want=$(cd "$HERE" && { cat pyproject.toml; find coupler adapters meshes -name __init__.py | sort; } | cksum)
+if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ]; then
     echo "setup: installing the project into $VENV"
     "$VENV/bin/python" -m pip install -q --no-deps --no-build-isolation --no-index -e "$HERE"
-    touch "$stamp"
+    echo "$want" > "$stamp"
 fi

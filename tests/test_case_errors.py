@@ -71,3 +71,19 @@ def test_coupler_under_mpirun_is_a_clear_error(cli, monkeypatch):
     monkeypatch.setenv("OMPI_COMM_WORLD_SIZE", "2")
     res = cli("check", QUICK.parent)
     assert_user_error(res, "2 MPI ranks", "dem.ranks")
+
+
+def test_installed_command_works_from_anywhere(tmp_path):
+    """The set-up installs the project: the `coupler` command runs outside the checkout."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    exe = Path(sys.executable).parent / "coupler"
+    assert exe.exists(), f"{exe}: the project is not installed in this interpreter's environment"
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    res = subprocess.run([str(exe), "check", str(QUICK.parent)], cwd=tmp_path, env=env,
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr
+    assert "OK" in res.stdout

@@ -29,6 +29,7 @@ class _DropBuildChatter(logging.Filter):
 
 logging.getLogger().addFilter(_DropBuildChatter())
 
+VERSION_STRING = dolfinx.__version__
 VERSION = tuple(int(p) for p in dolfinx.__version__.split(".")[:2])
 NEW_API = VERSION >= (0, 8)  # basix.ufl elements, functionspace(), *_options, x.petsc_vec
 

@@ -423,11 +423,8 @@ class ShellModel:
             self._w_area = w * self.area / w.sum()  # bubble share redistributed pro rata
         return self._w_area
 
-    # ------------------------------------------------------------------ solve
-    def solve(self, nodal_forces=None, self_weight: bool = False) -> ShellSolution:
-        """Displacement and reactions for nodal forces (N, 3) [N] (+ self-weight)."""
-        tm = {}
-        t0 = time.perf_counter()
+    def load_vector(self, nodal_forces=None, self_weight: bool = False) -> np.ndarray:
+        """Global load vector (dofs) of nodal forces (N, 3) [N], plus self-weight if asked."""
         f = self.self_weight_vector().copy() if self_weight else np.zeros(self.n_dofs)
         if nodal_forces is not None:
             F = np.asarray(nodal_forces, float).reshape(self.n_nodes, 3)
@@ -435,6 +432,14 @@ class ShellModel:
             if np.any(F[~used] != 0.0):
                 raise ValueError("nodal forces on nodes that belong to no cell")
             np.add.at(f, self.node_dofs[used, :3].ravel(), F[used].ravel())
+        return f
+
+    # ------------------------------------------------------------------ solve
+    def solve(self, nodal_forces=None, self_weight: bool = False) -> ShellSolution:
+        """Displacement and reactions for nodal forces (N, 3) [N] (+ self-weight)."""
+        tm = {}
+        t0 = time.perf_counter()
+        f = self.load_vector(nodal_forces, self_weight)
         b = self._to_local(f)
         b[self.bc_dofs] = 0.0
         self._b.setArray(b)

@@ -130,16 +130,20 @@ class LiggghtsDEM:
         self._belt_wall_last = True
         self._check_import(belt_stl, n_facets)
 
+    def _window(self, seconds, interval, folder_name, prefix, ext):
+        """Sampling of a window: dump every `every` steps over `n` steps (a whole number of
+        intervals), into files named after the next block, sampled after step `start`."""
+        every = max(1, int(round(interval / self.scene.timestep)))
+        n = max(every, every * int(round(seconds / (every * self.scene.timestep))))
+        folder = self.workdir / folder_name
+        folder.mkdir(exist_ok=True)
+        pattern = f"{folder_name}/{prefix}{self.proc.n_blocks + 1:03d}_*.{ext}"
+        return every, n, folder, pattern, self.step
+
     def average_forces(self, seconds: float, interval: float, n_facets: int, label="average") -> FacetForces:
         """Mean per-facet force over a window. The set-up step of a run reports a spurious
         force (twice the load, see the reference notes), so its sample is discarded."""
-        every = max(1, int(round(interval / self.scene.timestep)))
-        n = max(every, every * int(round(seconds / (every * self.scene.timestep))))
-        tag = f"{self.proc.n_blocks + 1:03d}"
-        folder = self.workdir / "forces"
-        folder.mkdir(exist_ok=True)
-        pattern = f"forces/w{tag}_*.vtk"
-        start = self.step
+        every, n, folder, pattern, start = self._window(seconds, interval, "forces", "w", "vtk")
         self._block(label.replace(" ", "_"), S.sample(pattern, every, n), label, n)
         files = sorted(glob.glob(str(self.workdir / pattern)),
                        key=lambda p: int(re.search(r"_(\d+)\.vtk$", p).group(1)))
@@ -176,13 +180,7 @@ class LiggghtsDEM:
                               "wall fix, and scene.extra_commands define a mesh wall/gran after the belt's: "
                               "its contacts would be reported instead. Swap the belt once first, or make "
                               "the other walls primitives.")
-        every = max(1, int(round(interval / self.scene.timestep)))
-        n = max(every, every * int(round(seconds / (every * self.scene.timestep))))
-        tag = f"{self.proc.n_blocks + 1:03d}"
-        folder = self.workdir / "contacts"
-        folder.mkdir(exist_ok=True)
-        pattern = f"contacts/c{tag}_*.txt"
-        start = self.step
+        every, n, folder, pattern, start = self._window(seconds, interval, "contacts", "c", "txt")
         self._block(label.replace(" ", "_"), S.contact_sample(pattern, every, n), label, n)
         t0 = time.perf_counter()
         snaps = []

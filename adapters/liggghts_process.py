@@ -145,3 +145,14 @@ def _clean_env() -> dict:
     that make a child `mpirun` fail at once: LIGGGHTS gets its own, clean MPI world."""
     drop = ("OMPI_", "PMIX_", "PMI_", "OPAL_", "ORTE_", "HYDRA_")
     return {k: v for k, v in os.environ.items() if not k.startswith(drop)}
+
+
+def liggghts_version() -> str | None:
+    """The installed Debian package's version (LIGGGHTS prints none that a script can read
+    without starting a run)."""
+    try:
+        q = subprocess.run(["dpkg-query", "-W", "-f=${Version}", "liggghts"], capture_output=True,
+                           text=True, timeout=10)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return q.stdout.strip() or None

@@ -78,7 +78,7 @@ def header(scene: DemScene) -> list[str]:
         f"fix m2 all property/global poissonsRatio peratomtype {m.poisson_ratio:.6g} {m.poisson_ratio:.6g} {m.poisson_ratio:.6g}",
         f"fix m3 all property/global coefficientRestitution peratomtypepair 3 {e}",
         f"fix m4 all property/global coefficientFriction peratomtypepair 3 {fric}",
-        *([f"fix m5 all property/global coefficientRollingFriction peratomtypepair 3 "
+        *(["fix m5 all property/global coefficientRollingFriction peratomtypepair 3 "
            + " ".join([f"{m.rolling_friction:.6g}"] * 9)] if m.rolling_friction > 0 else []),
         f"pair_style gran {contact_model(m)}",
         "pair_coeff * *",

@@ -88,15 +88,6 @@ class NonlinearShellModel(ShellModel):
         self.timings["compile_nonlinear"] = time.perf_counter() - t0
 
     # ------------------------------------------------------------------ pieces
-    def _external(self, nodal_forces, self_weight) -> np.ndarray:
-        f = self.self_weight_vector().copy() if self_weight else np.zeros(self.n_dofs)
-        if nodal_forces is not None:
-            F = np.asarray(nodal_forces, float).reshape(self.n_nodes, 3)
-            used = self.node_dofs[:, 0] >= 0
-            if np.any(F[~used] != 0.0):
-                raise ValueError("nodal forces on nodes that belong to no cell")
-            np.add.at(f, self.node_dofs[used, :3].ravel(), F[used].ravel())
-        return f
 
     def _internal(self, x: np.ndarray) -> np.ndarray:
         """Internal force vector R_int(x) (global basis)."""
@@ -156,7 +147,7 @@ class NonlinearShellModel(ShellModel):
         """
         tm = {}
         t0 = time.perf_counter()
-        f = self._external(nodal_forces, self_weight)
+        f = self.load_vector(nodal_forces, self_weight)
         scale = max(np.linalg.norm(self._to_local(f)), 1e-30)
         if not hasattr(self, "_nl_ksp"):
             ksp = PETSc.KSP().create(MPI.COMM_SELF)

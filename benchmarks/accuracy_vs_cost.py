@@ -3,15 +3,12 @@ of decreasing particle radius. Prints and writes CSV + PNG (error vs wall time).
 
     .venv/bin/python benchmarks/accuracy_vs_cost.py [OUT_DIR]
 """
-import csv
-import json
 import re
-import subprocess
 import sys
-import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+from case_runs import ROOT, run_timed, write_rows
+
 BASE = (ROOT / "cases" / "beam_validation_quick" / "case.toml").read_text()
 RADII = [0.007, 0.006, 0.005, 0.004]  # m
 SEEDS = [15485863, 32452867, 49979693]  # independent beds: one bed is one random sample
@@ -36,24 +33,16 @@ def main(out: Path):
         case = out / f"r{1e3 * r:g}mm_s{seed}"
         case.mkdir(exist_ok=True)
         (case / "case.toml").write_text(variant(r, seed))
-        t0 = time.perf_counter()
-        res = subprocess.run([sys.executable, "-m", "coupler", str(case), "--quiet"], cwd=ROOT,
-                             capture_output=True, text=True)
-        wall = time.perf_counter() - t0
-        if res.returncode:
-            print(res.stderr)
+        s, wall = run_timed(case)
+        if s is None:
             continue
-        s = json.loads((case / "results" / "summary.json").read_text())
         for ct, e in s["element_types"].items():
             rows.append({"radius_m": r, "seed": seed, "element": ct, "particles": s["dem"]["particles_estimated"],
                          "error_max_deflection": e["error_max_deflection"], "wall_time_s": wall,
                          "dem_time_s": s["wall_time_s"]["dem"]})
             print(f"r = {1e3 * r:.0f} mm, {s['dem']['particles_estimated']:6d} particles, {ct:9s}: "
                   f"error {100 * e['error_max_deflection']:.3f} %, run {wall:.1f} s")
-    with open(out / "accuracy_vs_cost.csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
+    write_rows(out / "accuracy_vs_cost.csv", rows)
     import matplotlib
 
     matplotlib.use("Agg")

@@ -4,15 +4,12 @@ middle-station bearing loads and the wall time.
 
     .venv/bin/python benchmarks/conveyor_cost.py [OUT_DIR]
 """
-import csv
-import json
 import re
-import subprocess
 import sys
-import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+from case_runs import ROOT, run_timed, write_rows
+
 FULL = (ROOT / "cases" / "three_idlers" / "case.toml").read_text()
 RUNS = [(0.016, 1.0e7), (0.013, 2.5e7), (0.010, 5.0e7)]  # radius m, Young's modulus Pa
 KEYS = ("Fr1a", "Fr1b", "Fr2a", "Fr2b", "Fr3a", "Fr3b")
@@ -36,14 +33,9 @@ def main(out: Path):
         case = out / f"d{2e3 * r:g}mm"
         case.mkdir(exist_ok=True)
         (case / "case.toml").write_text(variant(r, E))
-        t0 = time.perf_counter()
-        res = subprocess.run([sys.executable, "-m", "coupler", str(case), "--quiet"], cwd=ROOT,
-                             capture_output=True, text=True)
-        wall = time.perf_counter() - t0
-        if res.returncode:
-            print(res.stderr[-2000:])
+        s, wall = run_timed(case)
+        if s is None:
             continue
-        s = json.loads((case / "results" / "summary.json").read_text())
         b = s["bearing_loads_middle_station_N"]
         m = s["metrics"]
         row = {"d_mm": 2e3 * r, "particles": s["dem"]["particles_requested"], "wall_time_s": wall,
@@ -54,10 +46,7 @@ def main(out: Path):
         print(f"d = {row['d_mm']:.0f} mm, {row['particles']:6d} particles, {wall:6.1f} s, {row['iterations']} it: "
               + ", ".join(f"{k} {b[k]:.1f}" for k in KEYS)
               + f" N; equilibrium {100 * row['equilibrium_middle']:+.2f} %, sag {row['sag_mm']:.2f} mm")
-    with open(out / "conveyor_cost.csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
+    write_rows(out / "conveyor_cost.csv", rows)
     import matplotlib
 
     matplotlib.use("Agg")

@@ -2,7 +2,9 @@
 
 EngineError lives with the adapters (they raise it); it is re-exported here.
 """
-from adapters.engine_error import EngineError  # noqa: F401
+from adapters.engine_error import EngineError
+
+__all__ = ["UserError", "CaseError", "EngineError", "StabilityError", "MeshError"]
 
 
 class UserError(Exception):

@@ -38,25 +38,17 @@ def preflight(case: dict) -> list[str]:
 
 
 def engine_versions() -> dict:
-    out = {"python": platform.python_version()}
-    try:
-        import dolfinx
+    from adapters.liggghts_process import liggghts_version
 
-        out["dolfinx"] = dolfinx.__version__
+    out = {"python": platform.python_version(), "liggghts": liggghts_version()}
+    try:
+        from adapters.dolfinx_compat import VERSION_STRING
+
+        out["dolfinx"] = VERSION_STRING
     except ImportError:
         out["dolfinx"] = None
     try:
-        import subprocess
-
-        q = subprocess.run(["dpkg-query", "-W", "-f=${Version}", "liggghts"], capture_output=True,
-                           text=True, timeout=10)
-        out["liggghts"] = q.stdout.strip() or None
-    except (OSError, subprocess.SubprocessError):
-        out["liggghts"] = None
-    try:
-        import platform as pf
-
-        out["os"] = " ".join(pf.freedesktop_os_release().get(k, "") for k in ("NAME", "VERSION_ID"))
+        out["os"] = " ".join(platform.freedesktop_os_release().get(k, "") for k in ("NAME", "VERSION_ID"))
     except (OSError, AttributeError):
         out["os"] = platform.platform()
     return out

@@ -23,9 +23,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .shell_mesh import CellBlock, ShellMesh
-
-_GMSH_TYPES = {9: ("triangle6", 6), 10: ("quad9", 9)}
+from .gmsh_session import gmsh_model, surface_mesh
+from .shell_mesh import ShellMesh
 
 
 @dataclass
@@ -93,8 +92,6 @@ def belt_mesh(width: float = 0.8, pitch: float = 1.0, n_spans: int = 3, troughin
     ``cell_type`` is ``quad9`` or ``triangle6``. Returns the mesh and one :class:`RollLine`
     per roll and station.
     """
-    import gmsh
-
     B = float(width)
     h_cross = h if h_cross is None else h_cross
     h_layer = layer / 4.0 if h_layer is None else h_layer
@@ -134,12 +131,7 @@ def belt_mesh(width: float = 0.8, pitch: float = 1.0, n_spans: int = 3, troughin
         X += [x0, x0 + layer, x0 + pitch - layer]
     X = np.array(X + [n_spans * pitch])
 
-    started = _gmsh_initialized(gmsh)
-    if not started:
-        gmsh.initialize(["-noenv"])
-    try:
-        gmsh.option.setNumber("General.Terminal", 0)
-        gmsh.model.add("belt")
+    with gmsh_model("belt") as gmsh:
         geo = gmsh.model.geo
         ys, zs = profile(S)
         P = [[geo.addPoint(float(x), float(y), float(z)) for y, z in zip(ys, zs)] for x in X]
@@ -154,7 +146,6 @@ def belt_mesh(width: float = 0.8, pitch: float = 1.0, n_spans: int = 3, troughin
         for i in range(len(X)):
             for j in range(len(S) - 1):
                 geo.mesh.setTransfiniteCurve(Ls[i][j], ns[j] + 1)
-        surfs = []
         for i in range(len(X) - 1):
             for j in range(len(S) - 1):
                 # counter-clockwise seen from above (+z): normal points up on the centre part
@@ -164,33 +155,12 @@ def belt_mesh(width: float = 0.8, pitch: float = 1.0, n_spans: int = 3, troughin
                 geo.mesh.setTransfiniteSurface(sf, "Left" if S[j] < 0 else "Right")
                 if cell_type == "quad9":
                     geo.mesh.setRecombine(2, sf)
-                surfs.append(sf)
         geo.synchronize()
         gmsh.option.setNumber("Mesh.ElementOrder", 2)
         gmsh.option.setNumber("Mesh.SecondOrderIncomplete", 0)
         gmsh.model.mesh.generate(2)
         gmsh.model.mesh.removeDuplicateNodes()
-        tags, coords, _ = gmsh.model.mesh.getNodes()
-        nodes = coords.reshape(-1, 3)
-        index = np.zeros(int(tags.max()) + 1, dtype=np.int64)
-        index[tags.astype(np.int64)] = np.arange(len(tags))
-        etypes, _, enodes = gmsh.model.mesh.getElements(2)
-        cells = []
-        for et, en in zip(etypes, enodes):
-            name, k = _GMSH_TYPES.get(int(et), (None, 0))
-            if name != cell_type:
-                raise RuntimeError(f"gmsh produced element type {et}, expected {cell_type}")
-            cells.append(index[en.astype(np.int64)].reshape(-1, k))
-        gmsh.model.remove()
-    finally:
-        if not started:
-            gmsh.finalize()
-    # drop nodes not used by any 2D cell (gmsh keeps geometry points of all dims)
-    cells = np.concatenate(cells)
-    used = np.unique(cells)
-    renum = -np.ones(len(nodes), dtype=np.int64)
-    renum[used] = np.arange(len(used))
-    mesh = ShellMesh(nodes[used], [CellBlock(cell_type, renum[cells])])
+        mesh = surface_mesh(gmsh, (cell_type,), drop_unused=True)
 
     # roll lines: nodes on x = station with developed coordinate inside the roll
     x = mesh.nodes
@@ -218,12 +188,3 @@ def belt_mesh(width: float = 0.8, pitch: float = 1.0, n_spans: int = 3, troughin
             out.append(RollLine(st, r, nd, e_ax, pa, pb))
     return BeltMesh(mesh, out, B, pitch, n_spans)
 
-
-def _gmsh_initialized(gmsh) -> bool:
-    """gmsh < 4.9 (Debian 12: 4.8) lacks isInitialized(); model.list() raises when not initialised."""
-    if hasattr(gmsh, "isInitialized"):
-        return bool(gmsh.isInitialized())
-    try:
-        return len(gmsh.model.list()) > 0
-    except Exception:
-        return False

@@ -19,3 +19,12 @@ def run_cli(*args, cwd=None, timeout=900):
 @pytest.fixture
 def cli():
     return run_cli
+
+
+def run_case_to(case_dir, out):
+    """Run a case with the CLI into `out`; returns its summary.json and the process result."""
+    import json
+
+    res = run_cli(case_dir, "--out", out, timeout=1200)
+    assert res.returncode == 0, res.stderr[-3000:]
+    return json.loads((Path(out) / "summary.json").read_text()), res

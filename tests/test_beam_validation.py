@@ -1,23 +1,19 @@
 """The seed's numerical validation end to end with real LIGGGHTS and DOLFINx
 (cases/beam_validation_quick: the reduced variant of cases/beam_validation)."""
 import json
-import shutil
 
 import pytest
 
-from conftest import ROOT
+from conftest import ROOT, run_case_to
 
 CASE = ROOT / "cases" / "beam_validation_quick"
 
 
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
-    from conftest import run_cli
-
     out = tmp_path_factory.mktemp("beam") / "results"
-    res = run_cli(CASE, "--out", out, timeout=1200)
-    assert res.returncode == 0, res.stderr[-3000:]
-    return out, json.loads((out / "summary.json").read_text()), res
+    summary, res = run_case_to(CASE, out)
+    return out, summary, res
 
 
 def test_deflection_error_within_one_percent(run):
@@ -31,8 +27,8 @@ def test_deflection_error_within_one_percent(run):
         # The FE model itself against Timoshenko beam theory (poisson_ratio = 0 makes it exact):
         # discretisation error of quadratic elements at 20 x 10 elements, well under 1 %.
         assert e["fe_uniform_vs_closed_form"] <= 0.01, (ct, e["fe_uniform_vs_closed_form"])
-        # The bed's weight is carried by the plate: mean pressure within 2 % of a 5 cm bed's
-        # rho_bulk g H estimate is too loose to mean much, so check the DEM total directly:
+        # A bed at rest presses down; its friction forces on the plate cancel to well under
+        # 1 % of its weight (nothing drives it sideways in a periodic box).
         assert e["total_force_N"][2] < 0 and abs(e["total_force_N"][0]) < 0.01 * abs(e["total_force_N"][2])
 
 

@@ -1,7 +1,6 @@
 """Bad case files stop with one clear paragraph (file, key, value, allowed), exit code 2,
 no traceback, before any engine starts."""
 import re
-import shutil
 
 import pytest
 

@@ -4,19 +4,15 @@ import json
 
 import pytest
 
-from conftest import ROOT
+from conftest import ROOT, run_case_to
 
 CASE = ROOT / "cases" / "three_idlers_quick"
 
 
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
-    from conftest import run_cli
-
     out = tmp_path_factory.mktemp("conveyor") / "results"
-    res = run_cli(CASE, "--out", out, timeout=1200)
-    assert res.returncode == 0, res.stderr[-3000:]
-    return out, json.loads((out / "summary.json").read_text())
+    return out, run_case_to(CASE, out)[0]
 
 
 def test_two_way_iteration_converged(run):

@@ -13,7 +13,7 @@ from meshes.shape_functions import shape
 from meshes.facets import FacetError, FacetMesh, facet_orientation, facets_from_mesh, validate_facets
 from meshes.gmsh_io import read_gmsh, write_gmsh
 from meshes.plate_geometry import plate_mesh
-from meshes.stl import load_facets, read_facet_map, read_stl, write_facet_map, write_stl
+from meshes.stl import load_facets, read_stl, write_facet_map, write_stl
 
 LIGGGHTS = "/usr/bin/liggghts"
 
@@ -29,7 +29,7 @@ def mixed_msh(path):
         p = [g.addPoint(x, y, 0.0) for x, y in ((0, 0), (0.3, 0), (0.6, 0), (0.6, 0.3), (0.3, 0.3), (0, 0.3))]
         ln = [g.addLine(p[a], p[b]) for a, b in ((0, 1), (1, 2), (2, 3), (3, 4), (4, 5), (5, 0), (1, 4))]
         s1 = g.addPlaneSurface([g.addCurveLoop([ln[0], ln[6], ln[4], ln[5]])])
-        s2 = g.addPlaneSurface([g.addCurveLoop([ln[1], ln[2], ln[3], -ln[6]])])
+        g.addPlaneSurface([g.addCurveLoop([ln[1], ln[2], ln[3], -ln[6]])])
         for c in ln:
             g.mesh.setTransfiniteCurve(c, 4)
         g.mesh.setTransfiniteSurface(s1)

@@ -26,7 +26,7 @@ from adapters.liggghts_scripts import DemMaterial, DemScene, rayleigh_time
 from meshes.belt_geometry import belt_mesh, bending_length
 from meshes.facets import facets_from_mesh
 
-from .. import analytic, transfer
+from .. import analytic
 from ..bearing_loads import bearing_loads
 from ..coupling import convergence, jumps, relaxation
 from ..errors import StabilityError
@@ -327,7 +327,6 @@ def _results(case, out, summary, bm, model, sol, belt_only, ff, fac, parts, hist
     text = analytic.format_baseline_table(table, sim)
     (out / "bearing_loads.txt").write_text(text + "\n")
     rows = {k: [sim[k], kh[k], t1["krause_hettler"][k], t1["fem_dem"][k]] for k in TABLE1_KEYS}
-    write_csv(out / "bearing_loads.csv", {"column": np.arange(4), **{k: np.array(v) for k, v in rows.items()}})
     (out / "bearing_loads.csv").write_text(
         "source," + ",".join(f"{k} [N]" for k in TABLE1_KEYS) + "\n" + "\n".join(
             name + "," + ",".join(f"{rows[k][i]:.2f}" for k in TABLE1_KEYS)

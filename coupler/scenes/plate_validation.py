@@ -59,7 +59,7 @@ def _dem_scene(case) -> DemScene:
 
 
 def run(case: dict, out: Path, summary: dict, quiet: bool = False) -> None:
-    from adapters.dolfinx_shell import ShellMaterial, ShellModel, Support
+    from adapters.dolfinx_shell import ShellMaterial, ShellModel
 
     p, m, d, tr, cp = case["plate"], case["particles"], case["dem"], case["transfer"], case["coupling"]
     L, W, h = p["length"], p["width"], p["thickness"]
@@ -89,6 +89,7 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False) -> None:
     dem = LiggghtsDEM(out / "dem", scene, d["executable"], d["ranks"],
                       progress=lambda info: prog.update(info, _phase_work(info, d)))
     summary["element_types"] = {}
+    lines = {}  # deflection lines per element type, for the plots
     try:
         first = p["cell_types"][0]
         with timers.phase("dem"):
@@ -107,6 +108,7 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False) -> None:
             res = _couple(case, out, ct, mesh, fac, model, dem, timers, prog)
             res.update(_compare(case, out, ct, mesh, fac, model, res, timers, dem))
             summary["element_types"][ct] = {k: v for k, v in res.items() if not k.startswith("_")}
+            lines[ct] = res["_line"]
             summary["wall_time_s"] = timers.report()
             write_summary(out, summary)
             prog.say(f"{ct}: max deflection {1e3 * res['w_max_dem_m']:.4f} mm (DEM loads) vs "
@@ -122,7 +124,7 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False) -> None:
     summary["metrics"].update({f"error_vs_closed_form_{ct}": et[ct]["error_vs_closed_form"] for ct in et})
     summary["wall_time_s"] = timers.report()
     if case["output"]["plots"]:
-        _plot(out, case, summary)
+        _plot(out, case, summary, lines)
 
 
 def _phase_work(info, d):
@@ -266,14 +268,8 @@ def _width_average(x, *fields):
     return (xs, *[np.bincount(inv, weights=f) / count for f in fields])
 
 
-def _plot(out, case, summary):
-    import csv
-
-    for ct in summary["element_types"]:
-        rows = list(csv.reader(open(out / f"deflection_{ct}.csv")))
-        names = [n.split(" ")[0] for n in rows[0]]
-        data = np.array(rows[1:], dtype=float)
-        col = {n: data[:, i] for i, n in enumerate(names)}
+def _plot(out, case, summary, lines):
+    for ct, col in lines.items():
         et = summary["element_types"][ct]
         curves = {"FE, DEM particle load": 1e3 * col["w_dem"],
                   "FE, uniform pressure": 1e3 * col["w_uniform"],

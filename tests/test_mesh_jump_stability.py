@@ -39,6 +39,7 @@ def test_staged_swaps_do_not_launch_particles(tmp_path):
     v_staged = max_speed_after_lift(tmp_path / "b", lift, 0.1)
     print(f"max particle speed after a {lift * 1e3:.1f} mm lift: one swap {v_jump:.3f} m/s, "
           f"staged (0.1 r per swap) {v_staged:.3f} m/s")
-    # Settling speeds of a resting bed are mm/s; a launch is of the order of the contact
-    # wave speed. The staged lift must stay well below the single jump.
+    # Hertzian contact energy grows as overlap^(5/2): five jumps of 0.1 r release at most
+    # 5 * (1/5)^(5/2) = 1/11 of the energy of one 0.5 r jump (less, as the bed relaxes in
+    # between), so the fastest particle is at least sqrt(11) = 3.3 times slower.
     assert v_jump > 3 * v_staged

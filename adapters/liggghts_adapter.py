@@ -1,64 +1,37 @@
-"""The DEM engine façade the coupler talks to: start a scene, advance, swap the belt,
-average per-facet forces. Plain numpy out; LIGGGHTS stays behind this module.
+"""LIGGGHTS 3.8 as a :class:`adapters.interfaces.DemEngine`: start a scene, advance, set
+the belt wall from facets, average per-facet forces. Plain numpy and the neutral
+dataclasses out; LIGGGHTS words, STL files and dump formats stay behind this module.
 """
 from __future__ import annotations
 
 import glob
 import re
 import time
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
 import numpy as np
 
-from .engine_error import EngineError
-from meshes.dump_local import read_local_dump
-from meshes.vtk_polydata import read_cell_fields
+from meshes.stl import write_facet_map, write_stl
 
 from . import liggghts_scripts as S
+from .engine_error import EngineError
+from .interfaces import ContactSamples, FacetForces, Particles
+from .liggghts_dump_local import read_local_dump
 from .liggghts_process import LiggghtsProcess
+from .liggghts_vtk_polydata import read_cell_fields
 
 _IMPORT = re.compile(r"mesh (\S+) containing (\d+) triangle")
 _INSERTED = re.compile(r"^INFO: Particle insertion \S+: inserted (\d+) particle")
 _MESH_WALL = re.compile(r"^\s*fix\s+\S+\s+\S+\s+wall/gran\b.*\smesh\s")
 
 
-@dataclass
-class FacetForces:
-    """Time-averaged force of the particles on every belt facet (N), by LIGGGHTS triangle id."""
-    mean: np.ndarray  # (F, 3)
-    std_total: np.ndarray  # (3,) standard deviation of the total force over the samples
-    totals: np.ndarray  # (n_samples, 3) total force per sample
-    n_samples: int
-    window: float  # s
-
-
-@dataclass
-class ContactSamples:
-    """Every particle-belt contact of every sample of a window, concatenated.
-
-    ``force`` is the force of the particle ON the wall (the sign of mesh/surface/stress ``f``)
-    divided by ``n_samples``: summing it (or mapping it) gives the time-averaged load.
-    """
-    facet: np.ndarray  # (C,) int64 LIGGGHTS triangle id (= index in the belt STL)
-    point: np.ndarray  # (C, 3) contact point: closest point of the triangle to the particle centre, m
-    force: np.ndarray  # (C, 3) force on the wall / n_samples, N
-    sample: np.ndarray  # (C,) index of the sample (0..n_samples-1) the contact belongs to
-    particle: np.ndarray  # (C,) int64 LIGGGHTS atom id
-    centre: np.ndarray  # (C, 3) particle centre, m
-    overlap: np.ndarray  # (C,) radius - centre-to-wall distance, m
-    totals: np.ndarray  # (n_samples, 3) total force on the wall per sample (not divided)
-    std_total: np.ndarray  # (3,) standard deviation of the total over the samples
-    steps: np.ndarray  # (n_samples,) time step of each sample
-    n_samples: int
-    window: float  # s
-
-
 class LiggghtsDEM:
     def __init__(self, workdir, scene: S.DemScene, executable="liggghts", ranks=1,
-                 progress: Callable[[dict], None] | None = None):
+                 progress: Callable[[dict], None] | None = None, silence_timeout: float | None = None):
         self.workdir = Path(workdir)
+        self.n_facets = 0  # facets of the current belt wall
+        self.n_walls = 0  # belt STLs written so far
         self.scene = scene
         self.progress = progress
         self.step = 0
@@ -68,10 +41,11 @@ class LiggghtsDEM:
         self._run_info = None
         self.wall_time = 0.0
         # compute wall/gran/local attaches to the last-defined mesh wall fix: the belt's only
-        # while no mesh wall of scene.extra_commands comes after it (true again after a swap).
+        # while no mesh wall of scene.native_commands (dem.extra_commands) comes after it (true again after a swap).
         self._belt_wall_last = True
         self.parse_time = 0.0  # s spent reading force dumps (I/O, not DEM)
-        self.proc = LiggghtsProcess(self.workdir, executable, ranks, on_line=self._on_line)
+        self.proc = LiggghtsProcess(self.workdir, executable, ranks, on_line=self._on_line,
+                                    **({} if silence_timeout is None else {"silence_timeout": silence_timeout}))
 
     # -- output parsing ----------------------------------------------------------------
     def _on_line(self, line: str):
@@ -103,32 +77,44 @@ class LiggghtsDEM:
         return max(1, int(round(seconds / self.scene.timestep)))
 
     # -- the verbs the coupler uses ------------------------------------------------------
-    def start(self, belt_stl: str, n_facets: int, surface_vel=None):
+    def _write_wall(self, facets) -> str:
+        """The belt as STL plus its facet map (LIGGGHTS keeps file order as triangle id)."""
+        path = self.workdir / f"belt_{self.n_walls:03d}.stl"
+        self.n_walls += 1
+        write_stl(path, facets)
+        write_facet_map(path.with_suffix(".facets.csv"), facets)
+        self.n_facets = len(facets.vertices)
+        return path.name
+
+    def start(self, facets, surface_velocity=None):
         """Set up the box, materials, walls and the belt; pour the particles (no run yet)."""
-        lines = S.header(self.scene) + S.belt_mesh(belt_stl, surface_vel, S.contact_model(self.scene.material))
+        stl = self._write_wall(facets)
+        lines = S.header(self.scene) + S.belt_mesh(stl, surface_velocity, S.contact_model(self.scene.material))
         if self.scene.fill_region is not None:
             lines += S.pour(self.scene)
-        lines += list(self.scene.extra_commands)
-        self._belt_wall_last = not any(_MESH_WALL.match(c) for c in self.scene.extra_commands)
+        lines += list(self.scene.native_commands)
+        self._belt_wall_last = not any(_MESH_WALL.match(c) for c in self.scene.native_commands)
         self._block("setup", lines)
-        self._check_import(belt_stl, n_facets)
+        self._check_import(stl)
 
     def advance(self, seconds: float, label: str):
         n = self._steps(seconds)
         self._block(label.replace(" ", "_"), S.run(n, max(1, n // 20)), label, n)
 
-    def swap(self, belt_stl: str, n_facets: int, surface_vel=None, relax: float = 0.0, label="swap",
-             drop_skirts: bool = False):
-        lines = S.swap_belt(belt_stl, surface_vel, S.contact_model(self.scene.material))
-        if drop_skirts:
-            lines = S.remove_skirts(self.scene) + lines
+    def set_wall(self, facets, surface_velocity=None, relax: float = 0.0, label="swap",
+                 drop_temporary_walls: bool = False):
+        """Replace the belt by `facets` (re-import: 3.8 cannot move mesh nodes), then relax."""
+        stl = self._write_wall(facets)
+        lines = S.swap_belt(stl, surface_velocity, S.contact_model(self.scene.material))
+        if drop_temporary_walls:
+            lines = S.remove_temporary_walls(self.scene) + lines
         n = self._steps(relax) if relax > 0 else 0
         if n:
             lines += S.run(n, max(1, n // 5))
         self.imported.pop("belt", None)
         self._block(label.replace(" ", "_"), lines, label, n)
         self._belt_wall_last = True
-        self._check_import(belt_stl, n_facets)
+        self._check_import(stl)
 
     def _window(self, seconds, interval, folder_name, prefix, ext):
         """Sampling of a window: dump every `every` steps over `n` steps (a whole number of
@@ -140,7 +126,7 @@ class LiggghtsDEM:
         pattern = f"{folder_name}/{prefix}{self.proc.n_blocks + 1:03d}_*.{ext}"
         return every, n, folder, pattern, self.step
 
-    def average_forces(self, seconds: float, interval: float, n_facets: int, label="average") -> FacetForces:
+    def average_forces(self, seconds: float, interval: float, label="average") -> FacetForces:
         """Mean per-facet force over a window. The set-up step of a run reports a spurious
         force (twice the load, see the reference notes), so its sample is discarded."""
         every, n, folder, pattern, start = self._window(seconds, interval, "forces", "w", "vtk")
@@ -151,9 +137,12 @@ class LiggghtsDEM:
         if not files:
             raise EngineError("LIGGGHTS", f"no force samples were written to {folder}.")
         t0 = time.perf_counter()
+        n_facets = self.n_facets
         acc = np.zeros((n_facets, 3))
+        acc2 = np.zeros((n_facets, 3))
+        half = np.zeros((2, n_facets, 3))
         totals = []
-        for f in files:
+        for k, f in enumerate(files):
             d = read_cell_fields(f)
             ids = d["meshid"][:, 0].astype(np.int64)
             if len(ids) != n_facets or ids.max() >= n_facets:
@@ -162,13 +151,22 @@ class LiggghtsDEM:
             frc = np.zeros((n_facets, 3))
             frc[ids] = d["f"]
             acc += frc
+            acc2 += frc * frc
+            half[int(2 * k >= len(files))] += frc
             totals.append(frc.sum(axis=0))
         totals = np.array(totals)
+        m = len(files)
+        mean = acc / m
+        # Per-facet scatter of the samples (not corrected for autocorrelation).
+        var = np.maximum(acc2 / m - mean * mean, 0.0) * m / max(m - 1, 1)
         self.parse_time += time.perf_counter() - t0
-        return FacetForces(acc / len(files), totals.std(axis=0), totals, len(files), n * self.scene.timestep)
+        # Half-window means let the coupler estimate the noise of any derived field.
+        n_first = (m + 1) // 2
+        halves = np.stack([half[0] / n_first, half[1] / (m - n_first)]) if m >= 2 else None
+        return FacetForces(mean, totals.std(axis=0), totals, m, n * self.scene.timestep,
+                           std_mean=np.sqrt(var / m), halves=halves)
 
-    def average_contacts(self, seconds: float, interval: float, n_facets: int,
-                         label="contacts") -> ContactSamples:
+    def average_contacts(self, seconds: float, interval: float, label="contacts") -> ContactSamples:
         """Every particle-belt contact, sampled every `interval` over a window of `seconds`.
 
         Same window and sampling as average_forces (samples at the multiples of the dump
@@ -177,9 +175,10 @@ class LiggghtsDEM:
         """
         if not self._belt_wall_last:
             raise EngineError("LIGGGHTS", "compute wall/gran/local attaches to the last-defined mesh "
-                              "wall fix, and scene.extra_commands define a mesh wall/gran after the belt's: "
+                              "wall fix, and dem.extra_commands define a mesh wall/gran after the belt's: "
                               "its contacts would be reported instead. Swap the belt once first, or make "
                               "the other walls primitives.")
+        n_facets = self.n_facets
         every, n, folder, pattern, start = self._window(seconds, interval, "contacts", "c", "txt")
         self._block(label.replace(" ", "_"), S.contact_sample(pattern, every, n), label, n)
         t0 = time.perf_counter()
@@ -214,8 +213,8 @@ class LiggghtsDEM:
             totals=totals, std_total=totals.std(axis=0), steps=np.array([s.step for s in snaps]),
             n_samples=m, window=n * self.scene.timestep)
 
-    def particles(self, label="snapshot") -> np.ndarray:
-        """(P, 8) array: id, x, y, z, vx, vy, vz, radius of every particle now (m, m/s)."""
+    def particles(self, label="snapshot") -> Particles:
+        """Every particle now: id, position, velocity, radius (m, m/s)."""
         tag = f"{self.proc.n_blocks + 1:03d}"
         (self.workdir / "particles").mkdir(exist_ok=True)
         rel = f"particles/p{tag}.txt"
@@ -225,10 +224,12 @@ class LiggghtsDEM:
             lines = fh.readlines()
         start = next(i for i, ln in enumerate(lines) if ln.startswith("ITEM: ATOMS")) + 1
         data = np.loadtxt(lines[start:], ndmin=2) if len(lines) > start else np.zeros((0, 8))
-        return data
+        # columns as written by S.particle_snapshot: id x y z vx vy vz radius
+        return Particles(data[:, 0].astype(np.int64), data[:, 1:4].copy(), data[:, 4:7].copy(), data[:, 7].copy())
 
-    def _check_import(self, stl, n_facets):
+    def _check_import(self, stl):
         got = self.imported.get("belt")
+        n_facets = self.n_facets
         if got is not None and got != n_facets:
             raise EngineError("LIGGGHTS", f"imported {got} of the {n_facets} facets of {stl}: it dropped "
                               "degenerate or duplicate facets, which would shift every later facet id.")

@@ -6,13 +6,24 @@ hand: `liggghts -in replay.in`), sent as `include FILE`, and followed by a
 `print "@@done N"` marker that tells us the block has finished. Under
 `mpirun -np N` rank 0 reads stdin. Any LIGGGHTS error makes it exit: we then raise an
 EngineError with the log tail and the path of the input that failed.
+
+A reader thread moves LIGGGHTS' output lines into a queue, so that waiting for a marker
+can time out: if nothing at all is printed for `silence_timeout` seconds (LIGGGHTS prints
+thermo lines throughout a `run`, so that means it hangs), the process and everything it
+started (its process group, mpirun's ranks) is killed and an EngineError says so.
 """
 from __future__ import annotations
 
 import collections
+import functools
 import os
+import queue
+import re
 import shutil
+import signal
 import subprocess
+import tempfile
+import threading
 import time
 from pathlib import Path
 from typing import Callable
@@ -20,6 +31,8 @@ from typing import Callable
 from .engine_error import EngineError
 
 MARK = "@@done"
+SILENCE_TIMEOUT = 600.0  # s without any output line while a block runs: LIGGGHTS hangs
+_EOF = None  # what the reader thread queues when LIGGGHTS' stdout closes
 
 
 def find_executable(executable: str) -> str | None:
@@ -28,8 +41,15 @@ def find_executable(executable: str) -> str | None:
 
 
 class LiggghtsProcess:
+    """`silence_timeout` [s]: longest time without any output line while a block runs,
+    after which LIGGGHTS counts as hung and is killed (None or 0: wait for ever)."""
+
     def __init__(self, workdir: Path, executable: str = "liggghts", ranks: int = 1,
-                 on_line: Callable[[str], None] | None = None, where: str = "dem.executable"):
+                 on_line: Callable[[str], None] | None = None, where: str = "dem.executable",
+                 silence_timeout: float | None = SILENCE_TIMEOUT):
+        if silence_timeout is not None and not silence_timeout >= 0:
+            raise ValueError(f"silence_timeout must be None or >= 0 seconds, got {silence_timeout!r}")
+        self.silence_timeout = silence_timeout or None
         self.workdir = Path(workdir).resolve()
         self.inputs = self.workdir / "inputs"
         self.inputs.mkdir(parents=True, exist_ok=True)
@@ -55,9 +75,26 @@ class LiggghtsProcess:
         self.command = cmd
         (self.workdir / "replay.in").write_text(
             "# Replays this run by hand: cd here and run  liggghts -in replay.in\n")
+        # Own process group, so that a hung run can be killed with all its children.
         self.proc = subprocess.Popen(cmd, cwd=self.workdir, stdin=subprocess.PIPE, env=_clean_env(),
                                      stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                     text=True, errors="replace", bufsize=1)
+                                     text=True, errors="replace", bufsize=1, process_group=0)
+        self._lines: queue.Queue[str | None] = queue.Queue()
+        self._eof = False
+        self._reader = threading.Thread(target=_pump, args=(self.proc.stdout, self._lines),
+                                        name=f"liggghts-stdout-{self.proc.pid}", daemon=True)
+        self._reader.start()
+
+    def _next_line(self, timeout: float | None) -> str | None:
+        """The next output line (without its newline), None at end of output; raises
+        queue.Empty if nothing arrives within `timeout` seconds (None: wait for ever)."""
+        if self._eof:
+            return None
+        line = self._lines.get(timeout=timeout)
+        if line is _EOF:
+            self._eof = True
+            return None
+        return line.rstrip("\n")
 
     def run_block(self, name: str, commands: list[str]) -> None:
         """Write `commands` to inputs/NNN_name.in, run them, return when done."""
@@ -73,37 +110,85 @@ class LiggghtsProcess:
             self.proc.stdin.flush()
         except (BrokenPipeError, OSError):
             self._fail(path, "stopped before this block could be sent.")
-        while True:
-            line = self.proc.stdout.readline()
-            if not line:
-                self.proc.wait()
-                self._fail(path, f"stopped with exit code {self.proc.returncode}.")
-            line = line.rstrip("\n")
-            if line.strip() == marker:
+        t_block = time.monotonic()
+        try:
+            while True:
+                try:
+                    line = self._next_line(self.silence_timeout)
+                except queue.Empty:
+                    what = self._silence_message(path, time.monotonic() - t_block)
+                    self._kill_tree()
+                    self._fail(path, what)
+                if line is None:
+                    self.proc.wait()
+                    self._fail(path, f"stopped with exit code {self.proc.returncode}.")
+                if line.strip() == marker:
+                    return
+                self.tail.append(line)
+                if line.startswith("ERROR"):
+                    # LIGGGHTS exits after an error; collect what it still prints.
+                    self._drain()
+                    self._fail(path, "reported an error.")
+                if self.on_line:
+                    self.on_line(line)
+        except (KeyboardInterrupt, SystemExit):
+            # LIGGGHTS has its own process group, so Ctrl-C no longer reaches it: stop it here.
+            self._kill_tree()
+            raise
+
+    def _silence_message(self, path: Path, elapsed: float) -> str:
+        return (f"printed nothing for {self.silence_timeout:g} s while running input block "
+                f"'{path.stem}' ({elapsed:.0f} s after the block was sent) and was killed, with "
+                f"every process it had started. LIGGGHTS prints thermo lines throughout a run, so "
+                f"a silence this long means it hung (for example an MPI rank waiting for another "
+                f"one, or a blocked file system). If this block legitimately runs longer than "
+                f"{self.silence_timeout:g} s without printing anything, raise dem.silence_timeout "
+                f"in case.toml.")
+
+    def _kill_tree(self, grace: float = 2.0):
+        """Stop LIGGGHTS, its process group and every process below it (mpirun's ranks):
+        SIGTERM first, SIGKILL to whatever is left after `grace` seconds."""
+        if self.proc.poll() is not None:
+            return
+        pids = _descendants(self.proc.pid)  # before the kill: orphans are not found any more
+        for sig in (signal.SIGTERM, signal.SIGKILL):
+            _signal_group(self.proc.pid, sig)
+            for pid in pids:
+                try:
+                    os.kill(pid, sig)
+                except OSError:
+                    pass
+            deadline = time.monotonic() + grace
+            try:
+                self.proc.wait(timeout=grace)
+            except subprocess.TimeoutExpired:
+                continue
+            while pids and time.monotonic() < deadline:  # children outside the group
+                pids = [p for p in pids if _alive(p)]
+                if pids:
+                    time.sleep(0.05)
+            if not pids:
                 return
-            self.tail.append(line)
-            if line.startswith("ERROR"):
-                # LIGGGHTS exits after an error; collect what it still prints.
-                self._drain()
-                self._fail(path, "reported an error.")
-            if self.on_line:
-                self.on_line(line)
+        self.proc.wait()
 
     def _drain(self, timeout: float = 10.0):
-        t0 = time.time()
+        t0 = time.monotonic()
         try:
             self.proc.stdin.close()
         except OSError:
             pass
-        while time.time() - t0 < timeout:
-            line = self.proc.stdout.readline()
-            if not line:
+        while (left := timeout - (time.monotonic() - t0)) > 0:
+            try:
+                line = self._next_line(left)
+            except queue.Empty:
                 break
-            self.tail.append(line.rstrip("\n"))
+            if line is None:
+                break
+            self.tail.append(line)
         try:
-            self.proc.wait(timeout=max(0.1, timeout - (time.time() - t0)))
+            self.proc.wait(timeout=max(0.1, timeout - (time.monotonic() - t0)))
         except subprocess.TimeoutExpired:
-            self.proc.kill()
+            self._kill_tree()
 
     def _fail(self, path: Path, what: str):
         tail = "\n".join(list(self.tail)[-25:])
@@ -122,14 +207,62 @@ class LiggghtsProcess:
             try:
                 self.proc.wait(timeout=30)
             except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait()
+                self._kill_tree()
 
     def __enter__(self):
         return self
 
     def __exit__(self, *exc):
         self.close()
+
+
+def _pump(stream, lines: queue.Queue):
+    """Reader thread: every output line into `lines`, then _EOF."""
+    try:
+        for line in iter(stream.readline, ""):
+            lines.put(line)
+    except (OSError, ValueError):  # stream closed under us
+        pass
+    finally:
+        lines.put(_EOF)
+
+
+def _descendants(pid: int) -> list[int]:
+    """Every process below `pid` (from /proc; empty where there is none)."""
+    children: dict[int, list[int]] = {}
+    try:
+        entries = [e for e in os.listdir("/proc") if e.isdigit()]
+    except OSError:
+        return []
+    for e in entries:
+        try:
+            with open(f"/proc/{e}/stat", "rb") as fh:
+                ppid = int(fh.read().rsplit(b")", 1)[1].split()[1])
+        except (OSError, ValueError, IndexError):
+            continue
+        children.setdefault(ppid, []).append(int(e))
+    out, todo = [], [pid]
+    while todo:
+        for c in children.get(todo.pop(), []):
+            out.append(c)
+            todo.append(c)
+    return out
+
+
+def _signal_group(pgid: int, sig) -> None:
+    try:
+        os.killpg(pgid, sig)
+    except OSError:
+        pass
+
+
+def _alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat", "rb") as fh:
+            state = fh.read().rsplit(b")", 1)[1].split()[0]
+    except (OSError, IndexError):
+        return False
+    return state != b"Z"  # a zombie is dead, only not yet reaped by its parent
 
 
 def _is_openmpi(mpirun: str) -> bool:
@@ -147,12 +280,25 @@ def _clean_env() -> dict:
     return {k: v for k, v in os.environ.items() if not k.startswith(drop)}
 
 
-def liggghts_version() -> str | None:
-    """The installed Debian package's version (LIGGGHTS prints none that a script can read
-    without starting a run)."""
+_BANNER = re.compile(r"LIGGGHTS \(Version ([^,)]+)")
+
+
+def liggghts_version(executable: str = "liggghts") -> str | None:
+    """The version the binary `executable` (dem.executable) reports, e.g.
+    "LIGGGHTS-PUBLIC 3.8.0"; None if it cannot be found or asked. It is asked once per
+    binary: started with an empty input and no log, it prints its banner and exits."""
+    exe = find_executable(executable)
+    return None if exe is None else _version_of(os.path.realpath(exe))
+
+
+@functools.lru_cache(maxsize=None)
+def _version_of(exe: str) -> str | None:
     try:
-        q = subprocess.run(["dpkg-query", "-W", "-f=${Version}", "liggghts"], capture_output=True,
-                           text=True, timeout=10)
+        with tempfile.TemporaryDirectory(prefix="liggghts-version-") as tmp:  # in case it writes files
+            out = subprocess.run([exe, "-echo", "none", "-log", "none", "-nocite"], input="\n",
+                                 capture_output=True, text=True, errors="replace", timeout=5,
+                                 cwd=tmp, env=_clean_env()).stdout
     except (OSError, subprocess.SubprocessError):
         return None
-    return q.stdout.strip() or None
+    m = _BANNER.search(out)
+    return m.group(1).strip() if m else None

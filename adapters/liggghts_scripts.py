@@ -5,22 +5,9 @@ primitives so `surface_vel` (conveyor) acts on the belt alone.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import numpy as np
 
-
-@dataclass
-class DemMaterial:
-    radius: float  # m
-    density: float  # kg/m^3
-    youngs_modulus: float  # Pa
-    poisson_ratio: float
-    restitution: float
-    friction: float  # particle-particle and particle-belt
-    wall_friction: float  # particle-side wall
-    belt_friction: float | None = None  # particle-belt; None = friction
-    rolling_friction: float = 0.0  # model cdt when > 0
+from .interfaces import DemMaterial, DemScene, rayleigh_time  # noqa: F401  (rayleigh_time re-exported)
 
 
 def contact_model(m: DemMaterial) -> str:
@@ -28,27 +15,9 @@ def contact_model(m: DemMaterial) -> str:
     return "model hertz tangential history" + (" rolling_friction cdt" if m.rolling_friction > 0 else "")
 
 
-@dataclass
-class DemScene:
-    box: np.ndarray  # (3, 2) lo/hi, m
-    material: DemMaterial
-    timestep: float  # s
-    gravity: tuple = (0.0, 0.0, -9.81)  # m/s^2
-    side_planes: list = field(default_factory=list)  # [("xplane", 0.0), ...]
-    fill_region: np.ndarray | None = None  # (3, 2) box particles are poured into
-    fill_fraction: float = 0.3
-    seed: int = 15485863
-    extra_commands: list = field(default_factory=list)
-    periodic: tuple = (False, False, False)  # periodic axes: box bounds are the period
-    fill_count: int | None = None  # pour exactly this many particles (else fill_fraction)
-    skirts: list = field(default_factory=list)  # temporary walls while pouring: [("yplane", y), ...]
-    lost: str = "error"  # 'error': a closed scene loses none; 'ignore': the coupler counts them
-
-
-def rayleigh_time(radius: float, density: float, youngs: float, poisson: float) -> float:
-    """Rayleigh wave time of a sphere (the criterion LIGGGHTS' check/timestep/gran uses), s."""
-    shear = youngs / (2.0 * (1.0 + poisson))
-    return np.pi * radius * np.sqrt(density / shear) / (0.1631 * poisson + 0.8766)
+_PLANE = ("xplane", "yplane", "zplane")
+# What the neutral DemScene.lost_particles means in LIGGGHTS' thermo_modify.
+_LOST = {"stop": "error", "count": "ignore"}
 
 
 def header(scene: DemScene) -> list[str]:
@@ -85,17 +54,17 @@ def header(scene: DemScene) -> list[str]:
         f"timestep {scene.timestep:.9g}",
         f"fix gravi all gravity {g:.9g} vector {gx / g:.9g} {gy / g:.9g} {gz / g:.9g}",
     ]
-    for i, (kind, pos) in enumerate(scene.side_planes):
-        lines.append(f"fix side{i} all wall/gran {contact_model(m)} primitive type 2 {kind} {pos:.9g}")
-    for i, (kind, pos) in enumerate(scene.skirts):
-        lines.append(f"fix skirt{i} all wall/gran {contact_model(m)} primitive type 2 {kind} {pos:.9g}")
+    for i, pl in enumerate(scene.side_walls):
+        lines.append(f"fix side{i} all wall/gran {contact_model(m)} primitive type 2 {_PLANE[pl.axis]} {pl.position:.9g}")
+    for i, pl in enumerate(scene.temporary_walls):
+        lines.append(f"fix skirt{i} all wall/gran {contact_model(m)} primitive type 2 {_PLANE[pl.axis]} {pl.position:.9g}")
     lines += [
         "fix integr all nve/sphere",
         "fix ts all check/timestep/gran 1000 0.2 0.2",
         "compute rke all erotate/sphere",
         # Lost particles mean a broken scene (a closed container loses none): let LIGGGHTS stop.
         "thermo_style custom step atoms ke c_rke",
-        f"thermo_modify lost {scene.lost} norm no",
+        f"thermo_modify lost {_LOST[scene.lost_particles]} norm no",
     ]
     return lines
 
@@ -187,5 +156,5 @@ def particle_snapshot(path: str) -> list[str]:
             "run 0", "undump pdump"]
 
 
-def remove_skirts(scene: DemScene) -> list[str]:
-    return [f"unfix skirt{i}" for i in range(len(scene.skirts))]
+def remove_temporary_walls(scene: DemScene) -> list[str]:
+    return [f"unfix skirt{i}" for i in range(len(scene.temporary_walls))]

@@ -15,7 +15,7 @@ SEEDS = [15485863, 32452867, 49979693]  # independent beds: one bed is one rando
 
 
 def variant(r: float, seed: int) -> str:
-    from adapters.liggghts_scripts import rayleigh_time
+    from adapters.interfaces import rayleigh_time
 
     dt = 0.15 * rayleigh_time(r, 2650.0, 1.0e7, 0.25)
     t = re.sub(r"\nradius = \S+", f"\nradius = {r}", BASE)

@@ -17,7 +17,7 @@ KEYS = ("Fr1a", "Fr1b", "Fr2a", "Fr2b", "Fr3a", "Fr3b")
 
 def variant(r, E):
     sys.path.insert(0, str(ROOT))
-    from adapters.liggghts_scripts import rayleigh_time
+    from adapters.interfaces import rayleigh_time
 
     dt = 0.13 * rayleigh_time(r, 2650.0, E, 0.25)
     t = re.sub(r"\nradius = \S+", f"\nradius = {r}", FULL)

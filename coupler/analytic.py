@@ -3,25 +3,18 @@
 Angles are passed in degrees and the argument names say so (``lam_deg``, ``beta_deg``),
 because the standards state them in degrees (VDI 2341's f_G = 0.5 + 0.005 λ[°]).
 
-Contents (sources in each docstring; "reconstruction" marks what is not from a standard):
+Contents ("reconstruction" marks what is not from a standard):
 - :func:`din_cross_section`, :func:`capacity` — DIN 22101 load cross-section and flow;
 - :func:`surcharge_equivalent_angle` — circular surcharge → DIN equivalent angle β;
 - :func:`vdi_load_split` — VDI 2341 load split on a three-roll set;
 - :func:`string_sag`, :func:`catenary_sag`, :func:`din_min_tension` — sag between idlers;
 - :func:`krause_hettler` — a Krause/Hettler *type* lateral-pressure model (a
-  RECONSTRUCTION: the original paper, Krause & Hettler, "Die Belastung der Tragrollen von
-  Gurtbandförderern mit dreiteiligen Tragrollenstationen", could not be read) giving the
-  eight bearing loads of the seed's Table 1;
+  RECONSTRUCTION) giving the eight bearing loads of the seed's Table 1;
 - :data:`SEED_TABLE1`, :func:`seed_scene_params`, :func:`baseline_table`,
   :func:`format_baseline_table` — what the conveyor case prints beside the simulation.
 
-Coordinate system of the Krause/Hettler model = that of ``meshes.belt_geometry`` and
-``coupler.bearing_loads`` so the analytic bearing loads compare like with like with the
-simulated ones: x along the belt, z up, y to the LEFT looking along +x; roll 1 = left
-wing (y > 0), 2 = centre, 3 = right wing (y < 0); each roll axis is oriented with a
-positive y component, so on roll 1 it points outward-up and on roll 3 inward-down, and a
-mirror-symmetric load gives Fa1 = −Fa3. Hence Fa1 < 0 (as in Table 1) means the axial
-load on the left wing points down-slope, towards the centre roll.
+Sources, the model's derivation, the axis convention of the bearing loads (that of
+``coupler.bearing_loads``) and the reference numbers: docs/analytic-baselines.md.
 """
 from __future__ import annotations
 
@@ -33,8 +26,8 @@ import numpy as np
 G = 9.81  # m/s², the value DIN 22101 uses
 
 #: The seed paper's Table 1 (bearing loads in N after ≈12.5 s simulated time; B = 0.8 m,
-#: a = 1 m, λ = 30°, v = 2 m/s, ρ = 1400 kg/m³, A_th = 0.07 m²). Source: seed paper
-#: (../shared/reference/000_d1dc3d19677a2061.txt, section 3.1) via belt-physics.md.
+#: a = 1 m, λ = 30°, v = 2 m/s, ρ = 1400 kg/m³, A_th = 0.07 m²). Source: Dratt et al.,
+#: Bulk Solids Europe 2012, section 3.1 (docs/analytic-baselines.md).
 SEED_TABLE1 = {
     "krause_hettler": {"Fr1a": 62.0, "Fr1b": 244.0, "Fa1": -26.0, "Fr2a": 352.0, "Fr2b": 352.0,
                        "Fr3a": 62.0, "Fr3b": 244.0, "Fa3": 26.0},
@@ -60,7 +53,7 @@ class CrossSection:
 
 def usable_width(B: float) -> float:
     """DIN 22101 usable belt width b = 0.9 B − 0.05 m, valid for B ≤ 2 m. Source: DIN 22101
-    (as implemented in mdVoith/eytelwein; belt-physics.md)."""
+    (as implemented in mdVoith/eytelwein; docs/analytic-baselines.md)."""
     if not 0.0 < B <= 2.0:
         raise ValueError(f"b = 0.9 B - 0.05 holds for 0 < B <= 2 m, got B = {B}")
     return 0.9 * B - 0.05
@@ -69,7 +62,7 @@ def usable_width(B: float) -> float:
 def din_cross_section(B: float, l_M: float, lam_deg: float, beta_deg: float) -> CrossSection:
     """DIN 22101 theoretical load cross-section of a three-roll set (centre roll l_M, wings
     at the troughing angle λ), equivalent surcharge angle β. Source: DIN 22101 (via
-    belt-physics.md / mdVoith/eytelwein):
+    mdVoith/eytelwein; docs/analytic-baselines.md):
 
         b  = 0.9 B − 0.05
         A1 = [l_M + (b − l_M)/2 · cos λ] · (b − l_M)/2 · sin λ
@@ -92,7 +85,7 @@ def surcharge_equivalent_angle(theta_deg: float) -> float:
     """Equivalent (straight-line) surcharge angle β [°] of a circular-arc surcharge meeting
     the fill edges at the angle θ: equal areas, w² tan β / 4 = R² (θ − sin θ cos θ) with
     R = w / (2 sin θ), i.e. tan β = (θ − sin θ cos θ) / sin² θ. Derived (circle segment
-    geometry); θ = 25° → β = 16.6° (belt-physics.md)."""
+    geometry); θ = 25° → β = 16.6° (docs/analytic-baselines.md)."""
     t = math.radians(theta_deg)
     return math.degrees(math.atan((t - math.sin(t) * math.cos(t)) / math.sin(t) ** 2))
 
@@ -151,7 +144,7 @@ def catenary_sag(q: float, a: float, T) -> np.ndarray | float:
 
 def din_min_tension(m_G: float, m_B: float, a: float, sag_ratio: float, g: float = G) -> float:
     """DIN 22101 minimum belt tension for a permitted sag ratio s = h/a:
-    T_min = (m'_B + m'_G) g a / (8 s) [N] (belt-physics.md)."""
+    T_min = (m'_B + m'_G) g a / (8 s) [N] (docs/analytic-baselines.md)."""
     return (m_B + m_G) * g * a / (8.0 * sag_ratio)
 
 
@@ -164,7 +157,7 @@ class KHParams:
     coordinate |s| = c = l_M/2 + gap/2, the wing roll carries it for
     c + gap/2 <= |s| <= c + gap/2 + l_W; bearings at the roll ends moved inward by
     ``bearing_inset``.
-    k default 1.5: see :func:`krause_hettler`."""
+    k default 1.5: see docs/analytic-baselines.md."""
     B: float = 0.8  # belt width [m]
     l_M: float = 0.315  # centre roll length [m]
     l_W: float | None = None  # wing roll length [m] (None: = l_M, DIN 15207 equal rolls)
@@ -209,39 +202,15 @@ def _profile(s, c, lam):
 def krause_hettler(p: KHParams | None = None, **kw) -> KHResult:
     """Bearing loads of a three-roll idler station from a Krause/Hettler TYPE lateral
     pressure model — a RECONSTRUCTION (the original, Krause & Hettler [7] of the seed paper,
-    could not be read; the idea is stated in belt-physics.md, the details below are ours).
+    could not be read; the details are ours).
 
-    Model
-    - Material cross-section: the trough filled up to the DIN 22101 usable width b
-      (developed coordinate |s| <= b/2 on the actual belt profile, i.e. with the fold at
-      c = l_M/2 + gap/2; with gap = 0 the trough part is exactly DIN's A1) plus a surcharge
-      over the fill's top width: a circular arc meeting the edges at ``theta_deg``
-      (default 25°, the seed rig's CEMA surcharge; gives A ≈ 0.0705 m² ≈ the seed's 0.07)
-      or straight lines at ``beta_deg`` (DIN's A2). Material line load m'_G = ρ A.
-    - Stresses: vertical σ_v = ρ g z, z = depth below the free surface straight above the
-      point; horizontal σ_h = k σ_v. Traction on the belt with upward unit normal n:
-      t = −(σ_h n_y, σ_v n_z), so on a wing at λ: σ_n = σ_v (cos²λ + k sin²λ), shear
-      τ = σ_v (k − 1) sin λ cos λ up-slope (outward) for k > 1. Its vertical part is
-      ∫ σ_v dy = ρ g A, so vertical equilibrium holds exactly for any k.
-    - The belt transmits the material's traction and its own weight (m'_B/B per unit of
-      developed width, uniform) to the roll under it, tangential parts by friction
-      (axial load). Over the free span of a roll gap (between the centre roll end and the
-      wing roll's inner end) both go to the two roll ends by the lever rule; with
-      gap = 20 mm the belt share of the centre roll equals VDI 2341's f_B = (l_M + 0.02)/B.
-    - Per station everything is multiplied by the pitch a (uniform load along x).
-    - Bearings: radial part split by moment balance over the bearing span (point supports
-      ``bearing_inset`` inside the roll ends; lever arm of the axial force ignored);
-      wing rolls: outer bearing "a" floating, inner "b" fixed and takes the axial load;
-      Fr = magnitude of the radial bearing force. Same resolution as
-      ``coupler.bearing_loads``; axis convention in the module docstring.
-    - Integrals: Gauss–Legendre on the smooth pieces of the profile (vectorised).
-
-    k (default 1.5): on the idler the trough closes again after the wings opened in the
-    span, so the bulk is on the passive side (k > 1; k = 1 would be hydrostatic, and the
-    fully mobilised Rankine value (1 + sin φ)/(1 − sin φ) ≈ 3.7 at φ = 35° needs far more
-    strain than the trough's closing gives). belt-physics.md reads k ≈ 1.2–1.7 out of the
-    seed's Krause/Hettler row; 1.5 is inside that band. It is NOT independent of Table 1
-    and was not fitted to it beyond that.
+    Trough filled to the DIN usable width plus a surcharge (arc or straight lines);
+    σ_v = ρ g z, σ_h = k σ_v acting on the belt, which passes them and its own weight on
+    to the roll under it (lever rule over the roll gaps); bearing loads by moment balance
+    over each roll's bearing span, resolved as in ``coupler.bearing_loads``. Vertical
+    equilibrium holds exactly for any k. The model, its assumptions and the choice of the
+    default k = 1.5: docs/analytic-baselines.md ("Krause/Hettler type lateral-pressure
+    model").
     """
     p = KHParams(**kw) if p is None else (KHParams(**{**asdict(p), **kw}) if kw else p)
     lam = math.radians(p.lam_deg)
@@ -364,8 +333,8 @@ def krause_hettler(p: KHParams | None = None, **kw) -> KHResult:
 
 # --------------------------------------------------------------------------- the case's table
 def seed_scene_params(**overrides) -> dict:
-    """The seed's scene (section 3.1, Table 1; belt-physics.md) as parameters for
-    :func:`baseline_table`. Belt: ST2500 with 8 + 6 mm covers ≈ 33 kg/m² (belt-physics.md)
+    """The seed's scene (section 3.1, Table 1; docs/analytic-baselines.md) as parameters for
+    :func:`baseline_table`. Belt: ST2500 with 8 + 6 mm covers ≈ 33 kg/m²
     → m'_B = 33 × 0.8 = 26.4 kg/m. Tensions: the seed rig's 5–25 kN range."""
     d = dict(B=0.8, l_M=0.315, l_W=None, lam_deg=30.0, gap=0.020, a=1.0, rho=1400.0, v=2.0,
              k=1.5, belt_mass_per_area=33.0, surcharge="arc", theta_deg=25.0, beta_deg=15.0,

@@ -83,11 +83,15 @@ def _check(case_dir) -> int:
 
 
 def _keys(kind) -> int:
-    from .case import SECTIONS
+    from .case import sections
+    from .scenes import registry
     from .schema import reference
 
-    for k, sections in SECTIONS.items():
+    kinds = registry()
+    if kind and kind not in kinds:
+        raise UserError(f"unknown case kind '{kind}' for 'coupler keys'; known: {', '.join(kinds)}")
+    for k, scene in kinds.items():
         if kind and k != kind:
             continue
-        print(f"# case.kind = '{k}'\n{reference(sections)}\n")
+        print(f"# case.kind = '{k}': {scene.doc}\n{reference(sections(k))}\n")
     return 0

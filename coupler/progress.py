@@ -1,6 +1,9 @@
 """Progress lines for long runs: phase, coupling step, simulated time, elapsed, ETA.
 
-Throttled to one line every few seconds so batch logs stay readable.
+The coupler announces each phase with the amount of simulated work it stands for
+(``begin(label, work)``); the DEM adapter reports the fraction of the running phase
+done (``update(info)``). Throttled to one line every few seconds so batch logs stay
+readable.
 """
 from __future__ import annotations
 
@@ -17,24 +20,38 @@ class Progress:
         self.last = -1e9
         self.stream = stream or sys.stderr
         self.context = ""
+        self.label, self.work = "", 0.0  # the running phase
 
     def say(self, text: str):
         if not self.quiet:
             print(f"[{self._clock(time.perf_counter() - self.t0)}] {text}", file=self.stream, flush=True)
 
-    def phase_done(self, work: float):
-        self.done_before += work
+    def begin(self, label: str, work: float):
+        """A new phase standing for `work` units (s of simulated time); ends the previous one."""
+        self.end()
+        self.label, self.work = label, float(work)
 
-    def update(self, info: dict, phase_work: float):
+    def end(self):
+        self.done_before += self.work
+        self.work = 0.0
+
+    def add_work(self, work: float):
+        """More work than planned (e.g. a shape update split into extra swaps)."""
+        self.total += work
+
+    def fraction(self, done_in_phase: float = 0.0) -> float:
+        return min(1.0, (self.done_before + done_in_phase * self.work) / self.total)
+
+    def update(self, info: dict):
         """`info` from the DEM adapter: phase, done (0..1 of the phase), sim_time, step, atoms."""
         now = time.perf_counter()
         if self.quiet or now - self.last < self.every:
             return
         self.last = now
-        frac = min(1.0, (self.done_before + info.get("done", 0.0) * phase_work) / self.total)
+        frac = self.fraction(info.get("done", 0.0))
         el = now - self.t0
         eta = el * (1 - frac) / frac if frac > 1e-3 else float("nan")
-        self.say(f"{self.context}{info.get('phase', '')}: step {info.get('step', 0)}, "
+        self.say(f"{self.context}{self.label}: step {info.get('step', 0)}, "
                  f"t_sim = {info.get('sim_time', 0.0):.4f} s, {info.get('atoms', 0)} particles, "
                  f"{100 * frac:.0f} % done, ETA {self._clock(eta)}")
 

@@ -2,10 +2,11 @@
 
 Every key is described once (type, unit, range, doc); validation collects nothing
 silently: the first wrong key raises a CaseError naming file, key, value and what is
-allowed. The same descriptions print the key reference (`coupler --keys`).
+allowed. The same descriptions print the key reference (`coupler keys`).
 """
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -105,7 +106,7 @@ def validate(path, data: dict, sections: dict[str, Section]) -> dict:
             elif key.default is REQUIRED:
                 raise CaseError(path, name, None, key.allowed(), "no value (it is required)")
             else:
-                vals[k] = key.default
+                vals[k] = copy.deepcopy(key.default)  # a list default must not be shared between cases
         out[sname] = vals
     return out
 

@@ -16,8 +16,8 @@ Every facet is counter-clockwise in the parent's reference coordinates, so its n
 sharing the node, so neighbouring facets stay watertight; the quad8 centre uses its own
 element normal.
 
-``validate_facets`` applies the checks LIGGGHTS 3.8 applies silently or fatally (see
-/work/shared/reference/liggghts-3.8-notes.md): LIGGGHTS drops a triangle when two vertices
+``validate_facets`` applies the checks LIGGGHTS 3.8 applies silently or fatally (found by
+running its mesh reader): LIGGGHTS drops a triangle when two vertices
 agree to 1e-8 m in every component (``EPSILON_PRECISION``) and dies on duplicates (all three
 vertices equal to that precision). Both would shift or break triangle ids, so we refuse them.
 """

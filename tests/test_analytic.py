@@ -1,6 +1,7 @@
-"""Analytic baselines (coupler/analytic.py) against belt-physics.md's reference numbers.
+"""Analytic baselines (coupler/analytic.py) against the reference numbers of
+docs/analytic-baselines.md.
 
-Tolerances: the DIN 22101 / VDI 2341 / sag reference values in belt-physics.md are given
+Tolerances: the DIN 22101 / VDI 2341 / sag reference values there are given
 to 3–4 significant digits, so they are checked to a relative 1e-3 (which a rounding of
 the 4th digit stays within) — except where the number is exact by construction
 (705.6 t/h, VDI factors), which are checked tightly. Equilibrium and symmetry of the

@@ -21,7 +21,7 @@ def test_deflection_error_within_one_percent(run):
     assert s["status"] == "done"
     for ct in ("triangle6", "quad9"):
         e = s["element_types"][ct]
-        # The seed's claim and the target: <= 1 % on the max (beam-line) deflection
+        # The seed's claim: <= 1 % on the max (beam-line) deflection
         # against the same FE model under the uniform pressure of the same total force.
         assert e["error_max_deflection"] <= 0.01, (ct, e["error_max_deflection"])
         # The FE model itself against Timoshenko beam theory (poisson_ratio = 0 makes it exact):
@@ -63,4 +63,4 @@ def test_broken_dem_input_keeps_results(tmp_path, cli):
     s = json.loads((out / "summary.json").read_text())
     assert s["status"] == "failed" and "no/such/style" in s["error"]
     assert (out / "dem" / "inputs" / "001_setup.in").exists()
-    assert list((out / "dem").glob("belt_*_000.stl"))
+    assert list((out / "dem").glob("belt_000.stl"))

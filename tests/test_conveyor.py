@@ -19,17 +19,25 @@ def test_two_way_iteration_converged(run):
     _, s = run
     assert s["status"] == "done" and s["mode"] == "two-way"
     h = s["history"]
-    assert s["converged"] and len(h) >= 2
-    # The last deflection change is below the case's tolerance: the iteration, not the
-    # iteration limit, ended the run.
-    assert h[-1]["change_displacement"] < 0.03 and h[-1]["change_load"] < 0.03
+    assert s["converged"] and s["ended_by"] == "converged" and len(h) >= 2
+    # The criteria ended the run, not the iteration limit: the true residuals (unrelaxed FE
+    # answer against the wall's shape; change of the nodal-force field) are below their
+    # bounds, and a bound exceeds the case's 3 % only where it is 2 x the measured noise.
+    last = h[-1]
+    for name in ("displacement", "load"):
+        assert last[f"residual_{name}"] < last["bounds"][name]
+        if last["bounds"][f"{name}_by"] == "noise":
+            assert last["bounds"][name] == pytest.approx(2 * last[f"noise_{name}"])
+        else:
+            assert last["bounds"][name] == 0.03
+    assert h[0]["residual_load"] is None and h[0]["residual_displacement"] == pytest.approx(1.0)
     assert all(x["lost_fraction"] <= 0.001 for x in h)
 
 
 def test_vertical_equilibrium_per_idler(run):
     _, s = run
-    # Sum of vertical roll loads = weight of material and belt per pitch; 3 % (the issue's
-    # bound) covers the time-averaging noise of the DEM load and its fore/aft shift.
+    # Sum of vertical roll loads = weight of material and belt per pitch; 3 % (the
+    # scene's acceptance bound) covers the time-averaging noise of the DEM load and its fore/aft shift.
     for name, err in s["metrics"]["equilibrium_error_per_idler"].items():
         assert abs(err) <= 0.03, (name, err)
     # The material on the belt is the load cross-section's: every poured particle stayed.
@@ -38,7 +46,7 @@ def test_vertical_equilibrium_per_idler(run):
 
 def test_wing_roll_symmetry(run):
     _, s = run
-    # Left and right wing rolls under a symmetric stream: within 5 % (the bound).
+    # Left and right wing rolls under a symmetric stream: within 5 % (the scene's acceptance bound).
     for key, rel in s["metrics"]["wing_symmetry"].items():
         assert rel <= 0.05, (key, rel)
     b = s["bearing_loads_middle_station_N"]

@@ -51,11 +51,37 @@ def test_jumps_are_split_below_the_limit():
     assert np.allclose(st[-1], u1)
 
 
-def test_convergence_change():
-    ch = convergence.change(np.array([0, -1.0]), np.array([0, -0.99]), np.array([0, 0, -100.0]),
-                            np.array([0, 0, -101.0]))
-    assert ch.displacement == pytest.approx(0.01) and ch.load == pytest.approx(0.01)
-    assert ch.converged(0.02, 0.02) and not ch.converged(0.005, 0.02)
+def test_residuals_are_the_unrelaxed_answer_against_the_wall_and_the_load_field():
+    u_fe = np.array([[0, 0, -1.0], [0, 0, -0.5]])
+    u_wall = np.array([[0, 0, -0.97], [0, 0, -0.5]])
+    # the load field moves from one node to the other while its sum stays the same
+    f_old = np.array([[0, 0, -60.0], [0, 0, -40.0]])
+    f_new = np.array([[0, 0, -50.0], [0, 0, -50.0]])
+    r = convergence.residuals(u_fe, u_wall, f_new, f_old)
+    assert r.displacement == pytest.approx(0.03)
+    assert r.load == pytest.approx(np.sqrt(200.0) / np.sqrt(5000.0))  # 20 %, though the sum is unchanged
+    assert r.passed(0.05, 0.25) == {"displacement": True, "load": True}
+    assert r.passed(0.02, 0.25)["displacement"] is False and r.passed(0.05, 0.1)["load"] is False
+    assert convergence.residuals(u_fe, u_wall, f_new, None).passed(1.0, 1.0)["load"] is False
+
+
+def test_noise_raises_a_bound_only_above_the_tolerance():
+    r = convergence.Residuals(0.03, 0.1, noise_displacement=0.02, noise_load=0.01)
+    b = r.bounds(0.01, 0.05)
+    assert b["displacement"] == pytest.approx(2 * 0.02) and b["displacement_by"] == "noise"
+    assert b["load"] == 0.05 and b["load_by"] == "tolerance"
+
+
+def test_half_window_noise_of_independent_halves():
+    # two half-window means with iid noise of std s: full-window std s/sqrt(2); the change
+    # between two full windows has expected size sqrt(2) * s/sqrt(2) * sqrt(n) = s sqrt(n)
+    rng = np.random.default_rng(3)
+    n, s = 20000, 0.5
+    F = np.full((n, 3), 10.0)
+    h = F + s * rng.standard_normal((2, n, 3))
+    u = np.zeros((n, 3)); u[:, 2] = -1.0
+    _, nf = convergence.half_window_noise(h, [u, u], F, u)
+    assert nf == pytest.approx(s * np.sqrt(3 * n) / np.linalg.norm(F), rel=0.02)  # 3n samples: ~0.5 % scatter
 
 
 def test_nested_timers_are_exclusive():

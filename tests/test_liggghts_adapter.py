@@ -5,11 +5,10 @@ import numpy as np
 import pytest
 
 from adapters.liggghts_adapter import LiggghtsDEM
-from adapters.liggghts_scripts import DemMaterial, DemScene
+from adapters.interfaces import DemMaterial, DemScene, Plane
 from coupler.errors import EngineError
 from meshes.facets import facets_from_mesh
 from meshes.plate_geometry import plate_mesh
-from meshes.stl import write_stl
 
 R = 0.006
 
@@ -18,21 +17,20 @@ def scene(extra=()):
     L, W = 0.2, 0.1
     mat = DemMaterial(R, 2650.0, 5e7, 0.25, 0.4, 0.5, 0.0)
     return DemScene(np.array([[-0.02, L + 0.02], [-0.02, W + 0.02], [-0.02, 0.15]]), mat, 4e-5,
-                    side_planes=[("xplane", 0.0), ("xplane", L), ("yplane", 0.0), ("yplane", W)],
+                    side_walls=[Plane(0, 0.0), Plane(0, L), Plane(1, 0.0), Plane(1, W)],
                     fill_region=np.array([[0, L], [0, W], [2 * R, 0.1]]), fill_fraction=0.3,
-                    extra_commands=list(extra))
+                    native_commands=list(extra))
 
 
 def test_bed_weight_and_swap(tmp_path):
     sc = scene()
     mesh = plate_mesh(0.2, 0.1, 0.025, "quad9")
     fac = facets_from_mesh(mesh, "coarse")
-    write_stl(tmp_path / "a.stl", fac)
     dem = LiggghtsDEM(tmp_path, sc)
     try:
-        dem.start("a.stl", len(fac.parent))
+        dem.start(fac)
         dem.advance(0.3, "settle")
-        ff = dem.average_forces(0.02, 0.002, len(fac.parent))
+        ff = dem.average_forces(0.02, 0.002)
         weight = dem.atoms * 4 / 3 * np.pi * R**3 * 2650.0 * 9.81
         assert dem.atoms > 500
         # A settled bed on frictionless side walls: the belt carries the whole weight.
@@ -41,9 +39,8 @@ def test_bed_weight_and_swap(tmp_path):
         assert ff.n_samples == 10
         # Same surface, another triangulation: ids are re-read, the load is unchanged.
         fac2 = facets_from_mesh(mesh, "fine")
-        write_stl(tmp_path / "b.stl", fac2)
-        dem.swap("b.stl", len(fac2.parent), relax=0.01)
-        ff2 = dem.average_forces(0.02, 0.002, len(fac2.parent))
+        dem.set_wall(fac2, relax=0.01)
+        ff2 = dem.average_forces(0.02, 0.002)
         assert ff2.mean.shape == (len(fac2.parent), 3)
         assert ff2.mean.sum(axis=0)[2] == pytest.approx(-weight, rel=0.01)
     finally:
@@ -54,10 +51,9 @@ def test_bed_weight_and_swap(tmp_path):
 def test_liggghts_error_has_log_tail_and_input(tmp_path):
     mesh = plate_mesh(0.2, 0.1, 0.05, "triangle6")
     fac = facets_from_mesh(mesh)
-    write_stl(tmp_path / "a.stl", fac)
     dem = LiggghtsDEM(tmp_path, scene(extra=["fix broken all no/such/style"]))
     with pytest.raises(EngineError) as err:
-        dem.start("a.stl", len(fac.parent))
+        dem.start(fac)
     dem.close()
     msg = str(err.value)
     assert "ERROR" in msg and "no/such/style" in msg

@@ -6,12 +6,11 @@ import pytest
 
 from adapters import liggghts_scripts as S
 from adapters.liggghts_adapter import LiggghtsDEM
-from adapters.liggghts_scripts import DemMaterial, DemScene
+from adapters.liggghts_dump_local import read_local_dump
+from adapters.interfaces import DemMaterial, DemScene, Plane
 from coupler.transfer import Contacts, nodal_forces
-from meshes.dump_local import read_local_dump
 from meshes.facets import facets_from_mesh
 from meshes.plate_geometry import plate_mesh
-from meshes.stl import write_stl
 
 R = 0.006
 
@@ -20,7 +19,7 @@ def scene():
     L, W = 0.2, 0.1
     mat = DemMaterial(R, 2650.0, 5e7, 0.25, 0.4, 0.5, 0.0)
     return DemScene(np.array([[-0.02, L + 0.02], [-0.02, W + 0.02], [-0.02, 0.15]]), mat, 4e-5,
-                    side_planes=[("xplane", 0.0), ("xplane", L), ("yplane", 0.0), ("yplane", W)],
+                    side_walls=[Plane(0, 0.0), Plane(0, L), Plane(1, 0.0), Plane(1, W)],
                     fill_region=np.array([[0, L], [0, W], [2 * R, 0.1]]), fill_fraction=0.3)
 
 
@@ -42,15 +41,14 @@ def test_contacts_carry_the_mesh_load_and_keep_swap_working(tmp_path):
     mesh = plate_mesh(0.2, 0.1, 0.025, "quad9")
     fac = facets_from_mesh(mesh, "coarse")
     nf = len(fac.parent)
-    write_stl(tmp_path / "a.stl", fac)
     dem = LiggghtsDEM(tmp_path, scene())
     try:
-        dem.start("a.stl", nf)
+        dem.start(fac)
         dem.advance(0.3, "settle")
         weight = dem.atoms * 4 / 3 * np.pi * R**3 * 2650.0 * 9.81
-        ff = dem.average_forces(0.02, 0.002, nf)
+        ff = dem.average_forces(0.02, 0.002)
         start = dem.step
-        cs = dem.average_contacts(0.02, 0.002, nf)
+        cs = dem.average_contacts(0.02, 0.002)
         assert cs.n_samples == ff.n_samples == 10
         # The set-up step of the run (start) is discarded: one sample per interval after it.
         assert start % 50 == 0 and cs.steps.tolist() == [start + 50 * k for k in range(1, 11)]
@@ -70,13 +68,12 @@ def test_contacts_carry_the_mesh_load_and_keep_swap_working(tmp_path):
         # (now on the new mesh's ids), and forces averaged as before.
         fac2 = facets_from_mesh(mesh, "fine")
         nf2 = len(fac2.parent)
-        write_stl(tmp_path / "b.stl", fac2)
-        dem.swap("b.stl", nf2, relax=0.01)
-        cs2 = dem.average_contacts(0.02, 0.002, nf2)
+        dem.set_wall(fac2, relax=0.01)
+        cs2 = dem.average_contacts(0.02, 0.002)
         _check_contacts(cs2, nf2)
         assert cs2.force.sum(axis=0)[2] == pytest.approx(-weight, rel=0.01)
-        dem.swap("a.stl", nf, relax=0.01)
-        ff2 = dem.average_forces(0.02, 0.002, nf)
+        dem.set_wall(fac, relax=0.01)
+        ff2 = dem.average_forces(0.02, 0.002)
         assert ff2.mean.sum(axis=0)[2] == pytest.approx(-weight, rel=0.01)
     finally:
         dem.close()

@@ -7,7 +7,6 @@ from adapters.liggghts_adapter import LiggghtsDEM
 from coupler.coupling import jumps
 from meshes.facets import facets_from_mesh
 from meshes.plate_geometry import plate_mesh
-from meshes.stl import write_stl
 from test_liggghts_adapter import R, scene
 
 
@@ -15,22 +14,19 @@ def max_speed_after_lift(tmp_path, lift: float, max_jump: float | None) -> float
     mesh = plate_mesh(0.2, 0.1, 0.025, "quad9")
     tmp_path.mkdir(parents=True, exist_ok=True)
     fac = facets_from_mesh(mesh)
-    write_stl(tmp_path / "flat.stl", fac)
     dem = LiggghtsDEM(tmp_path, scene())
     try:
-        dem.start("flat.stl", len(fac.parent))
+        dem.start(fac)
         dem.advance(0.3, "settle")
         u = np.zeros_like(mesh.nodes)
         u[:, 2] = lift  # the whole wall moves up into the bed
         stages = [u] if max_jump is None else jumps.stages(np.zeros_like(u), u, R, max_jump)
-        for k, st in enumerate(stages):
-            f = facets_from_mesh(mesh.displaced(st))
-            write_stl(tmp_path / f"s{k}.stl", f)
-            dem.swap(f"s{k}.stl", len(f.parent), relax=0.004)
+        for st in stages:
+            dem.set_wall(facets_from_mesh(mesh.displaced(st)), relax=0.004)
         p = dem.particles()
     finally:
         dem.close()
-    return float(np.linalg.norm(p[:, 4:7], axis=1).max())
+    return float(np.linalg.norm(p.velocity, axis=1).max())
 
 
 def test_staged_swaps_do_not_launch_particles(tmp_path):

@@ -1,4 +1,32 @@
-"""One module per scene kind (case.kind): builds meshes, DEM scene, FE model, metrics."""
-from . import conveyor, plate_validation
+"""Scenes as plug-ins: one module per ``case.kind``.
 
-SCENES = {"plate_validation": plate_validation.run, "conveyor": conveyor.run}
+Each scene module defines ``PLUGIN = Scene(...)``: its own case sections (schema), its
+consistency checks, and ``run`` (build the coupled problem, hand it to the one loop in
+``coupler/coupling/fixed_point.py``, write its report). Adding a scene is one module and
+one line in ``_MODULES``.
+"""
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass, field
+from typing import Callable
+
+_MODULES = ("plate_validation", "conveyor")
+
+
+@dataclass(frozen=True)
+class Scene:
+    kind: str
+    doc: str
+    sections: dict  # section name -> schema.Section (without [case], added by the loader)
+    run: Callable  # run(case, out, summary, quiet) -> None
+    check: Callable | None = None  # check(path, case) -> None, raises CaseError
+    particles: Callable = field(default=lambda case: case["particles"])  # the bulk section (for pre-flight)
+
+
+def registry() -> dict[str, Scene]:
+    out = {}
+    for name in _MODULES:
+        plugin = importlib.import_module(f"{__name__}.{name}").PLUGIN
+        out[plugin.kind] = plugin
+    return out

@@ -22,10 +22,10 @@ def write_particles_vtk(path, parts):
 
     if len(parts) == 0:
         return
-    pts = parts[:, 1:4]
+    pts = parts.position
     meshio.write(str(path), meshio.Mesh(pts, [("vertex", np.arange(len(pts)).reshape(-1, 1))],
-                                        point_data={"radius": parts[:, 7], "velocity": parts[:, 4:7],
-                                                    "id": parts[:, 0]}))
+                                        point_data={"radius": parts.radius, "velocity": parts.velocity,
+                                                    "id": parts.id.astype(float)}))
 
 
 def plot_history(path, history):
@@ -39,14 +39,20 @@ def plot_history(path, history):
     ax[0].plot(it, [1e3 * h["sag_mid_m"] for h in history], "o-")
     ax[0].set_xlabel("coupling iteration")
     ax[0].set_ylabel("mid-span sag [mm]")
-    du = [(h["iteration"], h["change_displacement"]) for h in history if h["change_displacement"] is not None]
-    df = [(h["iteration"], h["change_load"]) for h in history if h["change_load"] is not None]
+    du = [(h["iteration"], h["residual_displacement"]) for h in history if h["residual_displacement"] is not None]
+    df = [(h["iteration"], h["residual_load"]) for h in history if h["residual_load"] is not None]
+    nu = [(h["iteration"], h["noise_displacement"]) for h in history if h.get("noise_displacement")]
+    dn = [(h["iteration"], h["noise_load"]) for h in history if h.get("noise_load")]
     if du:
-        ax[1].semilogy(*zip(*du), "o-", label="deflection change")
+        ax[1].semilogy(*zip(*du), "o-", label="displacement residual |u_fe - u_wall|")
     if df:
-        ax[1].semilogy(*zip(*df), "s-", label="load change")
+        ax[1].semilogy(*zip(*df), "s-", label="load-field change (L2)")
+    if nu:
+        ax[1].semilogy(*zip(*nu), "C0:", label="displacement noise (1 std)")
+    if dn:
+        ax[1].semilogy(*zip(*dn), "C1:", label="load noise (1 std)")
     ax[1].set_xlabel("coupling iteration")
-    ax[1].set_ylabel("relative change")
+    ax[1].set_ylabel("relative residual")
     ax[1].legend()
     from matplotlib.ticker import MaxNLocator
 

@@ -1,12 +1,17 @@
-"""Steps every scene shares: facets kept inside a periodic box, facet checks as user
-errors, and nodal forces by the chosen transfer method."""
+"""Steps every scene shares: the engines from the registry, the loop's settings from the
+case, and a shell-wall problem (carrying surface of a displaced shell mesh as the DEM
+wall, facet forces to nodal forces by the chosen transfer method)."""
 from __future__ import annotations
+
+from pathlib import Path
 
 import numpy as np
 
-from meshes.facets import FacetError, validate_facets
+from adapters import registry
+from meshes.facets import FacetError, facets_from_mesh, validate_facets
 
 from .. import transfer
+from ..coupling.fixed_point import LoopSettings
 from ..errors import MeshError
 
 
@@ -23,14 +28,62 @@ def validate(fac, box, path_hint):
     try:
         validate_facets(fac, box=box)
     except FacetError as exc:
-        raise MeshError(f"the belt STL for {path_hint} would be altered by LIGGGHTS: {exc}") from None
+        raise MeshError(f"the belt STL for {path_hint} would be altered by the DEM engine: {exc}") from None
 
 
-def nodal_forces(dem, mesh, fac, ff, method, d, nf, timers):
+def make_dem(case, scene, out: Path, progress):
+    d = case["dem"]
+    return registry.make_dem(d["engine"], Path(out) / "dem", scene, executable=d["executable"], ranks=d["ranks"],
+                             progress=progress.update, silence_timeout=d["silence_timeout"])
+
+
+def loop_settings(case, radius, **extra) -> LoopSettings:
+    d, cp = case["dem"], case["coupling"]
+    return LoopSettings(max_iterations=cp["max_iterations"], tolerance_displacement=cp["tolerance_displacement"],
+                        tolerance_load=cp["tolerance_load"], relaxation=cp["relaxation"],
+                        relaxation_factor=cp["relaxation_factor"], average_time=d["average_time"],
+                        sample_interval=d["sample_interval"], relax_time=d["relax_time"],
+                        swap_relax_time=d["relax_time"] / 4, max_jump=d["max_jump"], radius=radius,
+                        mode=cp["mode"], lost_fraction_limit=d["lost_fraction_limit"], **extra)
+
+
+class ShellWallProblem:
+    """The DEM wall is the shell's carrying surface (mid-surface + offset along the normal);
+    loads go back to the shell's nodes by ``transfer.method``. ``observe`` adds a scene's
+    own entries to each iteration's history."""
+
+    def __init__(self, case, mesh, dem, timers, offset: float, observe=None, hint: str = ""):
+        self.case, self.mesh, self.dem, self.timers = case, mesh, dem, timers
+        self.nodes = mesh.nodes
+        self.offset, self.hint = offset, hint
+        self._observe = observe
+
+    def wall(self, u, label: str):
+        tr, scene = self.case["transfer"], self.dem.scene
+        mesh = self.mesh if u is None else self.mesh.displaced(u)
+        fac = keep_in_period(facets_from_mesh(mesh, split=tr["split"], offset=self.offset), scene)
+        validate(fac, scene.box, f"{self.hint}{label}")
+        return fac
+
+    def nodal_forces(self, forces, facets):
+        return nodal_forces(self.dem, self.mesh, facets, forces, self.case["transfer"]["method"],
+                            self.case["dem"], self.timers)
+
+    def linear_nodal_forces(self, facet_forces, facets):
+        """The facet-to-node map of the method (consistent for 'contact', which needs
+        contact points): used on the half-window means for the noise estimate."""
+        m = self.case["transfer"]["method"]
+        return transfer.nodal_forces(self.mesh, facets, facet_forces, method="consistent" if m == "contact" else m)
+
+    def observe(self, solution) -> dict:
+        return self._observe(solution) if self._observe else {}
+
+
+def nodal_forces(dem, mesh, fac, ff, method, d, timers):
     """Nodal forces by `method`; 'contact' samples the contacts over one more window."""
     if method != "contact":
         return transfer.nodal_forces(mesh, fac, ff.mean, method=method)
     with timers.phase("dem"):
-        cs = dem.average_contacts(d["average_time"], d["sample_interval"], nf)
+        cs = dem.average_contacts(d["average_time"], d["sample_interval"])
     return transfer.nodal_forces(mesh, fac, method="contact",
                                  contacts=transfer.Contacts(cs.facet, cs.point, cs.force))

@@ -2,11 +2,11 @@
 settled particle bed, against the same FE model under the equivalent uniform pressure
 and against the closed form.
 
-Steps: mesh the plate (one FE mesh per element type) -> STL of the carrying surface ->
-pour and settle a bed in LIGGGHTS (frictionless side walls, so the whole bed weight
-rests on the plate) -> per element type: swap that type's STL in, relax, average the
-facet forces -> nodal forces -> FE solve -> deformed STL back (two-way) until the
-deflection is steady -> FE solve under p = total DEM force / plate area -> compare.
+Steps: mesh the plate (one FE mesh per element type) -> its carrying surface as the
+DEM wall -> pour and settle a bed (periodic in x and y: a statistically uniform area
+load) -> per element type: that type's wall in, relax, then the shared coupling loop
+(average facet forces -> nodal forces -> FE solve -> deformed wall back, until steady)
+-> FE solve under p = total DEM force / plate area -> compare.
 """
 from __future__ import annotations
 
@@ -14,18 +14,20 @@ from pathlib import Path
 
 import numpy as np
 
-from adapters.liggghts_adapter import LiggghtsDEM
-from adapters.liggghts_scripts import DemMaterial, DemScene, rayleigh_time
-from meshes.facets import facets_from_mesh
+from adapters import registry
+from adapters.interfaces import DemMaterial, DemScene, Plane, ShellMaterial, Support, rayleigh_time
 from meshes.plate_geometry import plate_mesh
-from meshes.stl import write_facet_map, write_stl
 
 from .. import transfer
-from .common import keep_in_period, nodal_forces, validate
-from ..coupling import convergence, jumps, relaxation
+from ..coupling.fixed_point import FixedPointLoop
+from ..errors import CaseError
 from ..progress import Progress
 from ..results import plot_lines, write_csv, write_summary
+from ..schema import Key, Section
+from ..sections import COUPLING, DEM, OUTPUT, TRANSFER
 from ..timing import Timers
+from . import Scene
+from .common import ShellWallProblem, loop_settings, make_dem, nodal_forces
 
 KAPPA = 5.0 / 6.0  # shear correction of a homogeneous plate
 
@@ -51,24 +53,21 @@ def _dem_scene(case) -> DemScene:
     fill = np.array([[0.0, L], [0.0, W], [p["thickness"] / 2 + 2 * r, p["thickness"] / 2 + 2 * r + m["fill_height"]]])
     mat = DemMaterial(r, m["density"], m["youngs_modulus"], m["poisson_ratio"], m["restitution"],
                       m["friction"], m["wall_friction"])
-    planes = [] if periodic else [("xplane", 0.0), ("xplane", L), ("yplane", 0.0), ("yplane", W)]
-    return DemScene(box, mat, d["timestep"], side_planes=planes, fill_region=fill,
+    walls = [] if periodic else [Plane(0, 0.0), Plane(0, L), Plane(1, 0.0), Plane(1, W)]
+    return DemScene(box, mat, d["timestep"], side_walls=walls, fill_region=fill,
                     periodic=(periodic, periodic, False),
                     fill_fraction=m["fill_fraction"], seed=m["seed"],
-                    extra_commands=list(d.get("extra_commands", [])))
+                    native_commands=list(d["extra_commands"]))
 
 
 def run(case: dict, out: Path, summary: dict, quiet: bool = False) -> None:
-    from adapters.dolfinx_shell import ShellMaterial, ShellModel
-
-    p, m, d, tr, cp = case["plate"], case["particles"], case["dem"], case["transfer"], case["coupling"]
+    p, m, d, tr = case["plate"], case["particles"], case["dem"], case["transfer"]
     L, W, h = p["length"], p["width"], p["thickness"]
     timers = Timers()
     scene = _dem_scene(case)
-    (out / "dem").mkdir(exist_ok=True)
     n_types = len(p["cell_types"])
-    work = d["settle_time"] + n_types * cp["max_iterations"] * (d["relax_time"] + d["average_time"])
-    prog = Progress(work, quiet=quiet)
+    settings = loop_settings(case, m["radius"])
+    prog = Progress(d["settle_time"] + n_types * settings.work() + (n_types - 1) * d["relax_time"], quiet=quiet)
     t_r = rayleigh_time(m["radius"], m["density"], m["youngs_modulus"], m["poisson_ratio"])
     n_est = m["fill_fraction"] * L * W * m["fill_height"] / (4.0 / 3.0 * np.pi * m["radius"] ** 3)
     summary["dem"] = {"timestep_s": d["timestep"], "rayleigh_time_s": t_r,
@@ -76,44 +75,57 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False) -> None:
     prog.say(f"{case['case']['name']}: plate {L:g} x {W:g} x {h:g} m, about {int(n_est)} particles, "
              f"dt = {100 * d['timestep'] / t_r:.1f} % of the Rayleigh time")
 
-    # Meshes and their STLs first: a mesh LIGGGHTS would alter stops the run before it starts.
+    material = ShellMaterial.isotropic(p["youngs_modulus"], p["poisson_ratio"], h, mass_per_area=0.0)
+    dem = make_dem(case, scene, out, prog)
+    # Meshes and their walls first: a mesh the DEM would alter stops the run before it starts.
     with timers.phase("io"):
-        meshes, facets, stls = {}, {}, {}
+        meshes, problems, walls = {}, {}, {}
         for ct in p["cell_types"]:
             meshes[ct] = plate_mesh(L, W, p["element_size"], ct)
-            facets[ct] = facets_from_mesh(meshes[ct], split=tr["split"], offset=h / 2)
-            validate(facets[ct], scene.box, path_hint=ct)
-            stls[ct] = _write_belt(out, ct, 0, facets[ct])
-
-    material = ShellMaterial.isotropic(p["youngs_modulus"], p["poisson_ratio"], h, mass_per_area=0.0)
-    dem = LiggghtsDEM(out / "dem", scene, d["executable"], d["ranks"],
-                      progress=lambda info: prog.update(info, _phase_work(info, d)))
+            problems[ct] = ShellWallProblem(case, meshes[ct], dem, timers, offset=h / 2, hint=f"{ct} ")
+            walls[ct] = problems[ct].wall(None, "the undeformed plate")
     summary["element_types"] = {}
     lines = {}  # deflection lines per element type, for the plots
     try:
         first = p["cell_types"][0]
         with timers.phase("dem"):
-            dem.start(stls[first].name, len(facets[first].parent))
-            prog.context = ""
+            dem.start(walls[first])
+            prog.begin("settle", d["settle_time"])
             dem.advance(d["settle_time"], "settle")
-        prog.phase_done(d["settle_time"])
+            prog.end()
+        reference = dem.particles("settled")
         for i, ct in enumerate(p["cell_types"]):
-            mesh, fac = meshes[ct], facets[ct]
+            mesh = meshes[ct]
             with timers.phase("fe"):
-                supports = _supports(mesh, L)
-                model = ShellModel(mesh, material, supports)
+                model = registry.make_structure("dolfinx_shell", mesh, material, _supports(mesh, L))
             if i > 0:
+                prog.begin(f"{ct} wall", d["relax_time"])
                 with timers.phase("dem"):
-                    dem.swap(stls[ct].name, len(fac.parent), relax=d["relax_time"], label=f"{ct} swap")
-            res = _couple(case, out, ct, mesh, fac, model, dem, timers, prog)
-            res.update(_compare(case, out, ct, mesh, fac, model, res, timers, dem))
-            summary["element_types"][ct] = {k: v for k, v in res.items() if not k.startswith("_")}
-            lines[ct] = res["_line"]
+                    dem.set_wall(walls[ct], relax=d["relax_time"], label=f"{ct} swap")
+                prog.end()
+
+            def on_iteration(history, ct=ct):
+                summary["element_types"][ct] = {"history": history}
+                summary["wall_time_s"] = timers.report()
+                write_summary(out, summary)
+                h_ = history[-1]
+                prog.say(f"{ct} iteration {h_['iteration']}: w_max {1e3 * h_['w_max_m']:.4f} mm, residual u "
+                         f"{_pct(h_['residual_displacement'])}, load {_pct(h_['residual_load'])}")
+
+            settings.label = f"{ct} "
+            loop = FixedPointLoop(problems[ct], dem, model, settings, timers, prog, on_iteration=on_iteration,
+                                  lost_reference=len(reference))
+            res = loop.run(walls[ct])
+            info = {"iterations": len(res.history), "converged": res.converged, "ended_by": res.ended_by,
+                    "accelerator": res.accelerator, "history": res.history}
+            info.update(_compare(case, out, ct, mesh, res.facets, model, res, timers, dem))
+            summary["element_types"][ct] = {k: v for k, v in info.items() if not k.startswith("_")}
+            lines[ct] = info["_line"]
             summary["wall_time_s"] = timers.report()
             write_summary(out, summary)
-            prog.say(f"{ct}: max deflection {1e3 * res['w_max_dem_m']:.4f} mm (DEM loads) vs "
-                     f"{1e3 * res['w_max_uniform_m']:.4f} mm (uniform pressure): error "
-                     f"{100 * res['error_max_deflection']:.3f} %; closed form {1e3 * res['w_max_closed_form_m']:.4f} mm")
+            prog.say(f"{ct}: max deflection {1e3 * info['w_max_dem_m']:.4f} mm (DEM loads) vs "
+                     f"{1e3 * info['w_max_uniform_m']:.4f} mm (uniform pressure): error "
+                     f"{100 * info['error_max_deflection']:.3f} %; closed form {1e3 * info['w_max_closed_form_m']:.4f} mm")
     finally:
         dem.close()
         # Reading the force dumps is I/O, not DEM time.
@@ -127,21 +139,11 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False) -> None:
         _plot(out, case, summary, lines)
 
 
-def _phase_work(info, d):
-    ph = info.get("phase", "")
-    return d["settle_time"] if ph == "settle" else d["average_time"]
-
-
-def _write_belt(out, ct, k, fac):
-    path = out / "dem" / f"belt_{ct}_{k:03d}.stl"
-    write_stl(path, fac)
-    write_facet_map(path.with_suffix(".facets.csv"), fac)
-    return path
+def _pct(v):
+    return "-" if v is None else f"{100 * v:.2f} %"
 
 
 def _supports(mesh, L):
-    from adapters.dolfinx_shell import Support
-
     x = mesh.nodes[:, 0]
     tol = 1e-9 * L
     left = np.flatnonzero(np.abs(x) < tol)
@@ -150,59 +152,10 @@ def _supports(mesh, L):
     return [Support(left, (0, 1, 2)), Support(right, (1, 2))]
 
 
-def _couple(case, out, ct, mesh, fac, model, dem, timers, prog) -> dict:
-    """Two-way iteration on one element type; returns loads, deflection and history."""
-    d, tr, cp, h = case["dem"], case["transfer"], case["coupling"], case["plate"]["thickness"]
-    r = case["particles"]["radius"]
-    nf = len(fac.parent)
-    relax = relaxation.make(cp["relaxation"], cp["relaxation_factor"])
-    u = np.zeros_like(mesh.nodes)  # displacement the DEM wall currently has
-    f_old = None
-    history = []
-    n_swaps = 0
-    for it in range(1, cp["max_iterations"] + 1):
-        prog.context = f"{ct} iteration {it}/{cp['max_iterations']} "
-        with timers.phase("dem"):
-            ff = dem.average_forces(d["average_time"], d["sample_interval"], nf, label="average")
-        prog.phase_done(d["average_time"])
-        with timers.phase("transfer"):
-            fn = nodal_forces(dem, mesh, fac, ff, tr["method"], d, nf, timers)
-        with timers.phase("fe"):
-            sol = model.solve(fn)
-        u_new, w_used = relax.update(u, sol.u) if it > 1 else (sol.u.copy(), 1.0)
-        total = ff.mean.sum(axis=0)
-        ch = convergence.change(u_new, u, total, f_old if f_old is not None else np.zeros(3))
-        history.append({"iteration": it, "total_force_N": total, "total_force_std_N": ff.std_total,
-                        "samples": ff.n_samples, "w_max_m": float(-u_new[:, 2].min()),
-                        "relaxation_factor": w_used, "change_displacement": ch.displacement,
-                        "change_load": ch.load if f_old is not None else None, "swaps": n_swaps})
-        done = f_old is not None and ch.converged(cp["tolerance_displacement"], cp["tolerance_load"])
-        f_old = total
-        last = (sol, fn, ff)
-        if done or it == cp["max_iterations"]:
-            u = u_new
-            break
-        # Deformed carrying surface back to the DEM, in jumps small against the radius.
-        for stage in jumps.stages(u, u_new, r, d["max_jump"]):
-            n_swaps += 1
-            with timers.phase("io"):
-                f2 = keep_in_period(facets_from_mesh(mesh.displaced(stage), split=tr["split"], offset=h / 2),
-                                     dem.scene)
-                validate(f2, dem.scene.box, path_hint=f"{ct} iteration {it}")
-                path = _write_belt(out, ct, n_swaps, f2)
-            with timers.phase("dem"):
-                dem.swap(path.name, nf, relax=d["relax_time"] / max(1, n_swaps), label=f"{ct} swap")
-        prog.phase_done(d["relax_time"])
-        u = u_new
-    sol, fn, ff = last
-    return {"iterations": len(history), "converged": bool(done), "history": history,
-            "_sol": sol, "_fn": fn, "_ff": ff, "_u": u}
-
-
 def _compare(case, out, ct, mesh, fac, model, res, timers, dem) -> dict:
     p, tr = case["plate"], case["transfer"]
     L, W = p["length"], p["width"]
-    ff, u_dem = res["_ff"], res["_sol"].u
+    ff, u_dem = res.facet_forces, res.solution.u
     total = ff.mean.sum(axis=0)
     pressure = total[2] / (L * W)  # N/m^2, negative = downward
     # Uniform pressure on the same FE model: facet forces = p * facet area (flat facets).
@@ -235,14 +188,14 @@ def _compare(case, out, ct, mesh, fac, model, res, timers, dem) -> dict:
     cols = {"x": xg, "w_dem": wl_dem, "w_uniform": wl_uni, "w_closed_form": cf}
     # Each method is judged against the uniform pressure of its own total force: the FE
     # model is linear, and 'contact' samples another window whose total differs slightly.
-    fz_main = res["_fn"][:, 2].sum()
+    fz_main = res.nodal_forces[:, 2].sum()
     methods = {tr["method"]: {"w_max_m": float(wl_dem.max()), "total_force_z_N": float(fz_main),
                               "error_max_deflection": out_res["error_max_deflection"]}}
     for mth in tr["compare"]:
         if mth in methods:
             continue
         with timers.phase("transfer"):
-            fn_m = nodal_forces(dem, mesh, fac, ff, mth, case["dem"], len(fac.parent), timers)
+            fn_m = nodal_forces(dem, mesh, fac, ff, mth, case["dem"], timers)
         with timers.phase("fe"):
             w_m = -model.solve(fn_m).u[:, 2]
         wl_m = _width_average(mesh.nodes[:, 0], w_m)[1]
@@ -254,7 +207,7 @@ def _compare(case, out, ct, mesh, fac, model, res, timers, dem) -> dict:
     with timers.phase("io"):
         write_csv(out / f"deflection_{ct}.csv", cols, {k: "m" for k in cols})
         if case["output"]["vtk"]:
-            model.write(out / f"belt_{ct}.xdmf", res["_sol"])
+            model.write(out / f"belt_{ct}.xdmf", res.solution)
     out_res["_line"] = cols
     return out_res
 
@@ -279,3 +232,59 @@ def _plot(out, case, summary, lines):
                    f"{100 * et['error_max_deflection']:.2f} %",
                    styles={"FE, DEM particle load": "o-", "FE, uniform pressure": "-",
                            "closed form (Timoshenko)": "k--"})
+
+
+PLATE = Section("Flat plate on two line supports at x = 0 and x = length (the seed's section 3).", {
+    "length": Key(float, "span between the line supports", unit="m", gt=0.0, max=100.0),
+    "width": Key(float, "plate width (free edges)", unit="m", gt=0.0, max=100.0),
+    "thickness": Key(float, "plate thickness", unit="m", gt=0.0),
+    "youngs_modulus": Key(float, "Young's modulus of the plate", unit="Pa", gt=0.0),
+    "poisson_ratio": Key(float, "Poisson's ratio (0 makes the closed form exact beam theory)",
+                         min=0.0, max=0.49),
+    "element_size": Key(float, "target FE element edge length", unit="m", gt=0.0),
+    "cell_types": Key(list, "FE element types to run", item=str,
+                      default=["triangle6", "quad9"], choices=("triangle6", "quad9")),
+})
+
+PARTICLES = Section("The bulk material (monodisperse spheres).", {
+    "radius": Key(float, "particle radius", unit="m", gt=0.0, max=1.0),
+    "density": Key(float, "particle (solid) density", unit="kg/m^3", gt=0.0, max=30000.0),
+    "youngs_modulus": Key(float, "particle Young's modulus (DEM-reduced)", unit="Pa", gt=0.0),
+    "poisson_ratio": Key(float, "particle Poisson's ratio", min=0.0, max=0.49),
+    "restitution": Key(float, "coefficient of restitution", gt=0.0, max=1.0),
+    "friction": Key(float, "particle-particle and particle-belt sliding friction", min=0.0, max=2.0),
+    "container": Key(str, "how the bed is held: 'periodic' in x and y (no walls: a statistically uniform "
+                     "bed, as an area load needs) or 'walls' (four frictional side walls)", default="periodic",
+                     choices=("periodic", "walls")),
+    "wall_friction": Key(float, "friction against the containing side walls", default=0.0,
+                         min=0.0, max=2.0),
+    "fill_height": Key(float, "height of the region the particles are poured from", unit="m", gt=0.0),
+    "fill_fraction": Key(float, "solid volume fraction of that region at insertion",
+                         gt=0.0, max=0.5),
+    "seed": Key(int, "random seed of the insertion (a prime > 10000)", default=15485863, min=10001),
+})
+
+
+def check(path, c):
+    """Rules that tie this scene's keys together (the schema checks keys one at a time)."""
+    p = c["plate"]
+    if p["element_size"] > min(p["length"], p["width"]):
+        raise CaseError(path, "plate.element_size", p["element_size"],
+                        f"at most the smaller plate side, {min(p['length'], p['width']):g} m",
+                        f"value {p['element_size']!r} m larger than the plate")
+    if p["thickness"] > 0.2 * min(p["length"], p["width"]):
+        raise CaseError(path, "plate.thickness", p["thickness"],
+                        "a plate: at most 1/5 of the smaller side", "a value too thick for a plate")
+    if not p["cell_types"]:
+        raise CaseError(path, "plate.cell_types", [], "a non-empty list of 'triangle6', 'quad9'")
+    r = c["particles"]["radius"]
+    if 2 * r > min(p["length"], p["width"]) / 4:
+        raise CaseError(path, "particles.radius", r,
+                        f"at most 1/8 of the smaller plate side ({min(p['length'], p['width']) / 8:g} m)",
+                        f"value {r!r} m too large for the plate")
+
+
+PLUGIN = Scene(kind="plate_validation", doc="a plate on two line supports under a settled particle bed",
+               sections={"plate": PLATE, "particles": PARTICLES, "dem": DEM, "transfer": TRANSFER,
+                         "coupling": COUPLING, "output": OUTPUT},
+               run=lambda case, out, summary, quiet=False: run(case, out, summary, quiet), check=check)

@@ -1,0 +1,313 @@
+"""Engine-neutral interfaces: what the coupler asks of a DEM engine and of a structure
+(FE) engine, and the plain dataclasses that pass between them.
+
+Nothing here names LIGGGHTS or DOLFINx, a script word or a file format. An adapter
+implements a protocol (``adapters/liggghts_adapter.py``: :class:`DemEngine`,
+``adapters/dolfinx_shell.py``: :class:`Structure`); ``adapters/registry.py`` hands the
+coupler an engine by name. All quantities in SI units.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable, Protocol
+
+import numpy as np
+
+KAPPA_SHEAR = 5.0 / 6.0  # shear correction factor of a homogeneous section
+
+
+# --------------------------------------------------------------------------- structure
+@dataclass
+class ShellSection:
+    """Stiffness of a shell section per unit width, about its reference (mid-)surface.
+
+    Voigt order (L, T, LT) with engineering shear: strains (eps11, eps22, 2 eps12),
+    curvatures (k11, k22, 2 k12); L = belt axis (e1), T = across (e2), 3 = normal.
+
+    * ``A`` (3, 3) membrane stiffness [N/m]: N = A eps + B k
+    * ``B`` (3, 3) membrane-bending coupling [N]: M = B eps + D k (zero for a section
+      symmetric about the reference surface)
+    * ``D`` (3, 3) bending stiffness [N m]
+    * ``S`` (2, 2) transverse shear stiffness [N/m] (shear correction included): Q = S gamma
+    * ``thickness`` [m]: geometric thickness (the DEM wall sits at +thickness/2)
+    * ``mass_per_area`` [kg/m^2]
+    """
+    A: np.ndarray
+    B: np.ndarray
+    D: np.ndarray
+    S: np.ndarray
+    thickness: float
+    mass_per_area: float = 0.0
+    source: str = ""  # how the numbers were obtained (homogeneous, laminate, measured)
+
+    def __post_init__(self):
+        self.A, self.B, self.D = (np.array(m, dtype=float).reshape(3, 3) for m in (self.A, self.B, self.D))
+        self.S = np.array(self.S, dtype=float).reshape(2, 2)
+
+    def abd(self) -> np.ndarray:
+        """The 6x6 stiffness [[A, B], [B, D]] acting on (eps, kappa)."""
+        return np.block([[self.A, self.B], [self.B, self.D]])
+
+    @property
+    def D11_neutral(self) -> float:
+        """Bending stiffness along L about the neutral surface [N m]: D11 - B11^2 / A11.
+
+        The moment per curvature of cylindrical bending along L (eps22 = k22 = 0) at a
+        fixed membrane force N11 (the take-up tension is a dead load): the membrane
+        strain adjusts, so the coupling B11 shifts the neutral surface and takes the
+        parallel-axis part A11 z_n^2 out of D11. Equal to D11 when B = 0."""
+        return float(self.D[0, 0] - self.B[0, 0] ** 2 / self.A[0, 0])
+
+    @property
+    def bending_thickness(self) -> float:
+        """t_b = sqrt(12 D11_neutral / A11) [m]: the thickness of the homogeneous plate with
+        this section's ratio of bending to membrane stiffness (= thickness when homogeneous)."""
+        return float(np.sqrt(12.0 * max(self.D11_neutral, 0.0) / self.A[0, 0]))
+
+    def bending_length(self, tension: float, width: float) -> float:
+        """sqrt(D11_neutral / N0) [m], N0 = tension / width: width of the bending boundary
+        layer of the tensioned belt at an idler (tension [N], width [m])."""
+        return float(np.sqrt(self.D11_neutral * width / tension))
+
+    def validate(self) -> "ShellSection":
+        """Raise ValueError unless A, B, D, S are finite and symmetric, [[A, B], [B, D]] and S
+        positive definite, thickness > 0, mass_per_area >= 0; returns self."""
+        abd = self.abd()
+        if not (np.all(np.isfinite(abd)) and np.all(np.isfinite(self.S))):
+            raise ValueError("ShellSection: non-finite stiffness")
+        for name, m in (("A", self.A), ("B", self.B), ("D", self.D), ("S", self.S)):
+            if not np.allclose(m, m.T, rtol=1e-12, atol=1e-12 * max(np.abs(m).max(), 1e-300)):
+                raise ValueError(f"ShellSection: {name} is not symmetric")
+        # scale rows/columns to unit diagonal so the eigenvalue test is unit-free
+        for name, m in (("[[A, B], [B, D]]", abd), ("S", self.S)):
+            d = np.diag(m)
+            if np.any(d <= 0.0) or np.linalg.eigvalsh(m / np.sqrt(np.outer(d, d))).min() <= 1e-12:
+                raise ValueError(f"ShellSection: {name} is not positive definite")
+        if not (self.thickness > 0.0) or not (self.mass_per_area >= 0.0):
+            raise ValueError("ShellSection: thickness must be > 0 and mass_per_area >= 0")
+        return self
+
+
+@dataclass
+class ShellMaterial:
+    """Homogeneous orthotropic belt, L = along ``axis`` (e1), T = across (e2), 3 = normal.
+
+    Moduli in Pa, thickness in m, mass_per_area in kg/m^2. ``nu_LT`` is the Poisson
+    ratio of transverse contraction under longitudinal stress (nu_TL = nu_LT E_T/E_L).
+    """
+    E_L: float
+    E_T: float
+    G_LT: float
+    G_13: float
+    G_23: float
+    nu_LT: float
+    thickness: float
+    mass_per_area: float = 0.0
+
+    @classmethod
+    def isotropic(cls, E: float, nu: float, thickness: float, mass_per_area: float = 0.0) -> "ShellMaterial":
+        G = E / (2.0 * (1.0 + nu))
+        return cls(E, E, G, G, G, nu, thickness, mass_per_area)
+
+    def plane_stress(self) -> np.ndarray:
+        """3x3 reduced stiffness Q [Pa] acting on (eps11, eps22, 2 eps12)."""
+        nu_TL = self.nu_LT * self.E_T / self.E_L
+        d = 1.0 - self.nu_LT * nu_TL
+        return np.array([[self.E_L / d, self.nu_LT * self.E_T / d, 0.0],
+                         [self.nu_LT * self.E_T / d, self.E_T / d, 0.0],
+                         [0.0, 0.0, self.G_LT]])
+
+    def section(self) -> ShellSection:
+        """The homogeneous section: A = t Q, B = 0, D = t^3/12 Q, S = kappa t diag(G13, G23)."""
+        t, Q = self.thickness, self.plane_stress()
+        return ShellSection(A=t * Q, B=np.zeros((3, 3)), D=t**3 / 12.0 * Q,
+                            S=KAPPA_SHEAR * t * np.diag([self.G_13, self.G_23]),
+                            thickness=t, mass_per_area=self.mass_per_area, source="homogeneous")
+
+    def bending_length(self, tension: float, width: float) -> float:
+        """sqrt(D11 / N0) [m] of the homogeneous section, N0 = tension / width."""
+        return self.section().bending_length(tension, width)
+
+
+@dataclass
+class Support:
+    """Homogeneous constraints on the input ``nodes`` of a structure mesh.
+
+    * ``components``: global translation components (0, 1, 2 = x, y, z) fixed to zero
+      (default (0, 1, 2); default () when ``direction`` is given);
+    * ``rotations``: rotation components (about global x, y, z) fixed to zero;
+    * ``direction``: unit 3-vector, or (len(nodes), 3) per-node vectors (normalised here):
+      only the displacement component u . d of each node is fixed to zero, the two
+      tangential components stay free (a roll pushing along its radial direction).
+      ``components`` must then be empty (ValueError otherwise); to fix a further
+      global component at such a node, add a second Support on it, e.g.
+      ``Support([n], (0,))`` - constraints of several Supports on a node combine.
+    """
+    nodes: np.ndarray
+    components: tuple | None = None
+    rotations: tuple = ()
+    direction: np.ndarray | None = None
+
+    def __post_init__(self):
+        nodes = np.asarray(self.nodes, dtype=np.int64).ravel()
+        self.nodes, first = np.unique(nodes, return_index=True)
+        self.rotations = tuple(int(r) for r in self.rotations)
+        if self.direction is None:
+            self.components = (0, 1, 2) if self.components is None else tuple(int(c) for c in self.components)
+            return
+        if self.components is not None and len(tuple(self.components)) > 0:
+            raise ValueError("Support: give either translation components or a direction, not both "
+                             "(add a second Support on the same nodes to combine them)")
+        self.components = ()
+        d = np.asarray(self.direction, dtype=float)
+        if d.shape == (3,):
+            d = np.broadcast_to(d, (len(self.nodes), 3))
+        elif d.shape == (len(nodes), 3):
+            d = d[first]  # follow the sorted, de-duplicated node order
+        else:
+            raise ValueError(f"Support.direction must be (3,) or ({len(nodes)}, 3), got {d.shape}")
+        n = np.linalg.norm(d, axis=1)
+        if np.any(n < 1e-12) or not np.all(np.isfinite(n)):
+            raise ValueError("Support.direction has a zero or non-finite vector")
+        self.direction = d / n[:, None]
+
+
+@dataclass
+class StructureSolution:
+    u: np.ndarray  # (N, 3) displacement, m, in the input node order
+    reactions: np.ndarray  # (N, 3) force of the supports ON the structure, N
+    moments: np.ndarray  # (N, 3) support moments, N m
+    rotations: np.ndarray  # (N, 3) rad
+    timings: dict = field(default_factory=dict)
+
+
+class Structure(Protocol):
+    """A linear structure, assembled once: nodal forces in, displacement and reactions out."""
+    n_dofs: int
+    timings: dict  # set-up phases, s
+
+    def solve(self, nodal_forces: np.ndarray | None = None, self_weight: bool = False) -> StructureSolution: ...
+
+    def write(self, path, solution: StructureSolution) -> None: ...
+
+
+# --------------------------------------------------------------------------- DEM
+@dataclass
+class DemMaterial:
+    radius: float  # m
+    density: float  # kg/m^3
+    youngs_modulus: float  # Pa
+    poisson_ratio: float
+    restitution: float
+    friction: float  # particle-particle and particle-belt
+    wall_friction: float  # particle-side wall
+    belt_friction: float | None = None  # particle-belt; None = friction
+    rolling_friction: float = 0.0  # rolling resistance coefficient; 0 = none
+
+
+@dataclass(frozen=True)
+class Plane:
+    """An infinite plane wall normal to a coordinate axis (0, 1, 2 = x, y, z) at `position` m."""
+    axis: int
+    position: float
+
+
+@dataclass
+class DemScene:
+    """Everything a DEM engine needs to set up a scene, in engine-neutral terms."""
+    box: np.ndarray  # (3, 2) lo/hi, m
+    material: DemMaterial
+    timestep: float  # s
+    gravity: tuple = (0.0, 0.0, -9.81)  # m/s^2
+    side_walls: list = field(default_factory=list)  # [Plane, ...], permanent
+    fill_region: np.ndarray | None = None  # (3, 2) box particles are poured into
+    fill_fraction: float = 0.3
+    seed: int = 15485863
+    native_commands: list = field(default_factory=list)  # engine-native commands (expert key)
+    periodic: tuple = (False, False, False)  # periodic axes: box bounds are the period
+    fill_count: int | None = None  # pour exactly this many particles (else fill_fraction)
+    temporary_walls: list = field(default_factory=list)  # [Plane, ...] removed when the belt starts
+    lost_particles: str = "stop"  # 'stop': the engine stops on a lost particle; 'count': the coupler counts
+
+
+@dataclass
+class Particles:
+    """Every particle now: plain arrays, m and m/s."""
+    id: np.ndarray  # (P,) int
+    position: np.ndarray  # (P, 3)
+    velocity: np.ndarray  # (P, 3)
+    radius: np.ndarray  # (P,)
+
+    def __len__(self):
+        return len(self.id)
+
+
+@dataclass
+class FacetForces:
+    """Time-averaged force of the particles on every wall facet (N), by facet index."""
+    mean: np.ndarray  # (F, 3)
+    std_total: np.ndarray  # (3,) standard deviation of the total force over the samples
+    totals: np.ndarray  # (n_samples, 3) total force per sample
+    n_samples: int
+    window: float  # s
+    std_mean: np.ndarray | None = None  # (F, 3) sample std of each facet force / sqrt(n), N
+    halves: np.ndarray | None = None  # (2, F, 3) means over the first and the second half of the samples
+
+
+@dataclass
+class ContactSamples:
+    """Every particle-wall contact of every sample of a window, concatenated.
+
+    ``force`` is the force of the particle ON the wall divided by ``n_samples``: summing
+    it (or mapping it) gives the time-averaged load.
+    """
+    facet: np.ndarray  # (C,) int64 facet index
+    point: np.ndarray  # (C, 3) contact point on the facet, m
+    force: np.ndarray  # (C, 3) force on the wall / n_samples, N
+    sample: np.ndarray  # (C,) index of the sample (0..n_samples-1) the contact belongs to
+    particle: np.ndarray  # (C,) int64 particle id
+    centre: np.ndarray  # (C, 3) particle centre, m
+    overlap: np.ndarray  # (C,) radius - centre-to-wall distance, m
+    totals: np.ndarray  # (n_samples, 3) total force on the wall per sample (not divided)
+    std_total: np.ndarray  # (3,) standard deviation of the total over the samples
+    steps: np.ndarray  # (n_samples,) time step of each sample
+    n_samples: int
+    window: float  # s
+
+
+class DemEngine(Protocol):
+    """A DEM run the coupler drives: one scene, one moving wall (the belt) given as facets.
+
+    ``facets`` are :class:`meshes.facets.Facets` (vertices (F, 3, 3)); the engine keeps the
+    facet order as the index of :class:`FacetForces` rows, or raises if it cannot.
+    ``progress`` callbacks receive {"phase", "done" (0..1), "sim_time", "step", "atoms"}.
+    """
+    scene: DemScene
+    step: int  # time steps done
+    atoms: int  # particles in the domain now
+    inserted: int  # particles inserted so far
+    parse_time: float  # s spent reading engine output (counted as I/O, not DEM)
+
+    def start(self, facets, surface_velocity=None) -> None: ...
+
+    def advance(self, seconds: float, label: str) -> None: ...
+
+    def set_wall(self, facets, surface_velocity=None, relax: float = 0.0, label: str = "swap",
+                 drop_temporary_walls: bool = False) -> None: ...
+
+    def average_forces(self, seconds: float, interval: float, label: str = "average") -> FacetForces: ...
+
+    def average_contacts(self, seconds: float, interval: float, label: str = "contacts") -> ContactSamples: ...
+
+    def particles(self, label: str = "snapshot") -> Particles: ...
+
+    def close(self) -> None: ...
+
+
+ProgressCallback = Callable[[dict], None]
+
+
+def rayleigh_time(radius: float, density: float, youngs: float, poisson: float) -> float:
+    """Rayleigh wave time of a sphere, s: the usual DEM time-step scale."""
+    shear = youngs / (2.0 * (1.0 + poisson))
+    return float(np.pi * radius * np.sqrt(density / shear) / (0.1631 * poisson + 0.8766))

@@ -1,0 +1,67 @@
+"""Engines by name: the only place the coupler learns which adapter implements which
+interface. Adapters are imported lazily, so a case can be checked on a machine whose
+FE engine is missing, and a new engine is one entry here.
+
+    dem = make_dem("liggghts", workdir, scene, executable=..., ranks=..., progress=...)
+    fe = make_structure("dolfinx_shell", mesh, section, supports, tension=..., ...)
+"""
+from __future__ import annotations
+
+import importlib
+
+from .engine_error import EngineError
+
+# name -> (module, class) implementing adapters.interfaces.DemEngine / Structure
+DEM_ENGINES = {"liggghts": ("adapters.liggghts_adapter", "LiggghtsDEM")}
+STRUCTURE_ENGINES = {"dolfinx_shell": ("adapters.dolfinx_shell", "ShellModel")}
+
+
+def _load(table, name, what):
+    if name not in table:
+        raise EngineError(what, f"no {what} engine named '{name}'; known: {', '.join(table)}.")
+    mod, cls = table[name]
+    try:
+        return getattr(importlib.import_module(mod), cls)
+    except ImportError as exc:
+        raise EngineError(what, f"the {what} engine '{name}' cannot be loaded ({exc}). Run ./setup.sh, "
+                          "which installs the Debian packages it needs.") from None
+
+
+def make_dem(name: str, workdir, scene, **options):
+    return _load(DEM_ENGINES, name, "DEM")(workdir, scene, **options)
+
+
+def make_structure(name: str, mesh, section, supports, **options):
+    return _load(STRUCTURE_ENGINES, name, "structure")(mesh, section, supports, **options)
+
+
+def dem_preflight(name: str, executable: str, ranks: int, where: str) -> None:
+    """Raise EngineError when the DEM engine could not start (binary, mpirun missing)."""
+    import shutil
+
+    if name == "liggghts":
+        from .liggghts_process import find_executable
+
+        if find_executable(executable) is None:
+            raise EngineError("LIGGGHTS", f"the binary '{executable}' ({where}) was not found. Install it "
+                              "with 'apt-get install liggghts' (./setup.sh does), or set dem.executable to "
+                              "the path of a LIGGGHTS 3.8 binary.")
+        if ranks > 1 and shutil.which("mpirun") is None:
+            raise EngineError("LIGGGHTS", f"dem.ranks = {ranks} ({where}) needs mpirun (Debian package "
+                              "openmpi-bin); install it or set dem.ranks = 1.")
+
+
+def versions(dem_name: str = "liggghts", executable: str = "liggghts") -> dict:
+    """Engine versions for summary.json; None where an engine cannot be asked."""
+    out = {}
+    if dem_name == "liggghts":
+        from .liggghts_process import liggghts_version
+
+        out["liggghts"] = liggghts_version(executable)
+    try:
+        from .dolfinx_compat import VERSION_STRING
+
+        out["dolfinx"] = VERSION_STRING
+    except ImportError:
+        out["dolfinx"] = None
+    return out

@@ -1,0 +1,208 @@
+"""The one coupling loop: a Gauss–Seidel fixed-point iteration between a DEM engine and
+a structure, the same for every scene.
+
+One iteration::
+
+    DEM window on the current wall -> facet forces -> nodal forces (scene's transfer)
+    -> structure solve -> residuals against the wall's shape -> criteria
+    -> accelerator (relaxed shape) -> staged wall swaps (jump splitting) -> relax
+
+Iteration 1 runs on the undeformed (rigid) wall: its answer *is* the one-way answer,
+and the first update takes it whole (the natural predictor from a rigid belt).
+Later updates go through the accelerator (constant relaxation or Aitken).
+
+A scene builds a :class:`CoupledProblem` (its transfer, its wall builder, what it
+observes per iteration) and hands it to :class:`FixedPointLoop` with the two engines;
+no scene iterates itself. The history keys are documented once, in ``HISTORY_KEYS``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable, Protocol
+
+import numpy as np
+
+from ..errors import StabilityError
+from . import convergence, jumps, lost, relaxation
+
+HISTORY_KEYS = {
+    "iteration": "coupling iteration, 1-based (1 = rigid wall = the one-way answer)",
+    "residual_displacement": "max over nodes |u_fe - u_wall| / max |u_fe|: the unrelaxed FE answer "
+                             "against the shape the DEM wall had during this iteration's window",
+    "residual_load": "||F_k - F_k-1|| / ||F_k|| of the nodal-force field (relative L2); None in iteration 1",
+    "noise_displacement": "std of residual_displacement from DEM sampling noise (from the FE answers to the "
+                          "two half-window loads); None when the window has fewer than 2 samples",
+    "noise_load": "expected residual_load between two windows from sampling noise alone (half windows)",
+    "bounds": "what each residual was held to: its tolerance, or 2 x its noise where that is larger "
+              "(a tolerance inside the noise cannot be met by iterating), and which of the two it was",
+    "criteria_passed": "which criteria passed: {displacement: bool, load: bool}",
+    "relaxation_factor": "factor of the shape update made after this iteration (1 in iteration 1, "
+                         "None when the loop ended here)",
+    "total_force_N": "time-averaged total force of the particles on the wall (x, y, z)",
+    "total_force_std_N": "standard deviation of the total force over the window's samples",
+    "samples": "force samples in the window",
+    "w_max_m": "max downward displacement of the unrelaxed FE answer",
+    "w_max_wall_m": "max downward displacement the DEM wall had during the window",
+    "swaps": "wall swaps made before this iteration's window (cumulative)",
+    "sim_time_s": "simulated DEM time at the end of this iteration's window",
+    "particles": "particles in the domain (lost-particle guard)",
+    "behind_wall": "particles whose centre is more than r/2 behind the wall",
+    "left_domain": "particles that left the domain since the wall started moving",
+    "lost_fraction": "(behind_wall + left_domain) / particles on the wall at the start",
+}
+
+
+@dataclass
+class LoopSettings:
+    """Everything the loop needs to know; SI units."""
+    max_iterations: int
+    tolerance_displacement: float
+    tolerance_load: float
+    relaxation: str = "aitken"  # coupling.relaxation
+    relaxation_factor: float = 0.7
+    average_time: float = 0.1  # s, DEM window per iteration
+    sample_interval: float = 0.01  # s
+    relax_time: float = 0.1  # s of DEM after the last swap of an update
+    swap_relax_time: float = 0.025  # s of DEM after each staged swap
+    max_jump: float = 0.1  # largest wall move per swap, particle radii
+    radius: float = 0.01  # m, particle radius (sets the jump limit)
+    mode: str = "two-way"  # or "one-way": one iteration, nothing to converge
+    self_weight: bool = False  # structure's own weight in every solve
+    surface_velocity: tuple | None = None  # m/s of the wall surface (belt speed)
+    lost_fraction_limit: float | None = None  # stop above it; None = no guard
+    label: str = ""  # progress prefix (e.g. the element type)
+
+    def work(self) -> float:
+        """Simulated DEM time the loop plans for (one swap per update), s."""
+        n = 1 if self.mode == "one-way" else self.max_iterations
+        return n * self.average_time + (n - 1) * (self.relax_time + self.swap_relax_time)
+
+
+class CoupledProblem(Protocol):
+    """What a scene hands to the loop."""
+    nodes: np.ndarray  # (N, 3) structure nodes, m
+
+    def nodal_forces(self, forces, facets) -> np.ndarray: ...  # (N, 3) N, from averaged facet forces
+
+    def linear_nodal_forces(self, facet_forces: np.ndarray, facets) -> np.ndarray: ...  # (N, 3), linear map
+
+    def wall(self, u: np.ndarray, label: str): ...  # validated facets of the wall for displacement u
+
+    def observe(self, solution) -> dict: ...  # scene-specific history entries of one iteration
+
+
+@dataclass
+class LoopResult:
+    history: list
+    converged: bool | None  # None in one-way mode
+    ended_by: str  # 'converged', 'max_iterations', 'one-way'
+    solution: object  # the last StructureSolution
+    nodal_forces: np.ndarray
+    facet_forces: object  # the last FacetForces
+    facets: object  # the wall the last window ran on
+    u_wall: np.ndarray
+    accelerator: dict = field(default_factory=dict)
+
+
+class FixedPointLoop:
+    def __init__(self, problem: CoupledProblem, dem, structure, settings: LoopSettings, timers, progress,
+                 on_iteration: Callable[[list], None] | None = None, lost_reference: int | None = None):
+        self.problem, self.dem, self.structure, self.s = problem, dem, structure, settings
+        self.timers, self.progress = timers, progress
+        self.on_iteration = on_iteration  # called with the history after every iteration
+        self.lost_reference = lost_reference
+        self.accelerator = relaxation.make(settings.relaxation, settings.relaxation_factor)
+        self.n_swaps = 0
+
+    def run(self, facets) -> LoopResult:
+        s, dem, prog, tm = self.s, self.dem, self.progress, self.timers
+        iters = 1 if s.mode == "one-way" else s.max_iterations
+        u_wall = np.zeros_like(np.asarray(self.problem.nodes, float))
+        f_old, history = None, []
+        for it in range(1, iters + 1):
+            prog.context = f"{s.label}iteration {it}/{iters} "
+            prog.begin("average", s.average_time)
+            with tm.phase("dem"):
+                ff = dem.average_forces(s.average_time, s.sample_interval)
+            prog.end()
+            with tm.phase("transfer"):
+                fn = self.problem.nodal_forces(ff, facets)
+            with tm.phase("fe"):
+                sol = self.structure.solve(fn, self_weight=s.self_weight)
+            noise = self._noise(ff, facets, fn, sol)
+            res = convergence.residuals(sol.u, u_wall, fn, f_old, *noise)
+            passed = res.passed(s.tolerance_displacement, s.tolerance_load)
+            entry = {"iteration": it, "residual_displacement": res.displacement, "residual_load": res.load,
+                     "noise_displacement": res.noise_displacement, "noise_load": res.noise_load,
+                     "bounds": res.bounds(s.tolerance_displacement, s.tolerance_load),
+                     "criteria_passed": passed, "relaxation_factor": None,
+                     "total_force_N": ff.mean.sum(axis=0), "total_force_std_N": ff.std_total,
+                     "samples": ff.n_samples, "w_max_m": float(-sol.u[:, 2].min()),
+                     "w_max_wall_m": float(-u_wall[:, 2].min()), "swaps": self.n_swaps,
+                     "sim_time_s": dem.step * dem.scene.timestep}
+            if self.lost_reference is not None:
+                with tm.phase("io"):
+                    entry.update(lost.count(dem.particles("check"), facets, self.lost_reference, s.radius))
+            entry.update(self.problem.observe(sol))
+            history.append(entry)
+            f_old = fn
+            done = s.mode == "two-way" and all(passed.values())
+            last = it == iters
+            if not (done or last):
+                with tm.phase("fe"):  # the accelerator is part of the structure side's update
+                    u_next, w = (sol.u.copy(), 1.0) if it == 1 else self.accelerator.update(u_wall, sol.u)
+                entry["relaxation_factor"] = w
+            if self.on_iteration:
+                self.on_iteration(history)
+            self._guard(entry)
+            if done or last:
+                break
+            facets = self._move_wall(u_wall, u_next, it)
+            prog.begin("relax", s.relax_time)
+            with tm.phase("dem"):
+                dem.advance(s.relax_time, "relax")
+            prog.end()
+            u_wall = u_next
+        ended = "one-way" if s.mode == "one-way" else ("converged" if done else "max_iterations")
+        return LoopResult(history, None if s.mode == "one-way" else bool(done), ended, sol, fn, ff, facets,
+                          u_wall, {"kind": self.accelerator.kind, "final_factor": self.accelerator.factor,
+                                   "clipped": self.accelerator.clipped})
+
+    def _noise(self, ff, facets, fn, sol):
+        """Sampling noise of both residuals from the two half-window loads (two more
+        solves with the factorised structure: cheap against a DEM window)."""
+        halves = getattr(ff, "halves", None)
+        if halves is None:
+            return None, None
+        with self.timers.phase("transfer"):
+            f_h = [self.problem.linear_nodal_forces(h, facets) for h in halves]
+        with self.timers.phase("fe"):
+            u_h = [self.structure.solve(f, self_weight=self.s.self_weight).u for f in f_h]
+        return convergence.half_window_noise(f_h, u_h, fn, sol.u)
+
+    def _move_wall(self, u_from, u_to, it):
+        """The new shape, in swaps of at most max_jump radii (a jump launches particles)."""
+        s, prog, tm = self.s, self.progress, self.timers
+        stages = jumps.stages(u_from, u_to, s.radius, s.max_jump)
+        prog.add_work((len(stages) - 1) * s.swap_relax_time)
+        facets = None
+        for stage in stages:
+            self.n_swaps += 1
+            with tm.phase("io"):
+                facets = self.problem.wall(stage, f"iteration {it}, swap {self.n_swaps}")
+            prog.begin("swap", s.swap_relax_time)
+            with tm.phase("dem"):
+                self.dem.set_wall(facets, surface_velocity=s.surface_velocity, relax=s.swap_relax_time,
+                                  label="swap")
+            prog.end()
+        return facets
+
+    def _guard(self, entry):
+        lim = self.s.lost_fraction_limit
+        if lim is None or "lost_fraction" not in entry or entry["lost_fraction"] <= lim:
+            return
+        raise StabilityError(
+            f"{entry['behind_wall'] + entry['left_domain']} of {self.lost_reference} particles are behind "
+            f"the wall or left the domain after iteration {entry['iteration']} "
+            f"({100 * entry['lost_fraction']:.2f} % > dem.lost_fraction_limit = {100 * lim:g} %): reduce "
+            "dem.max_jump or dem.timestep, or lengthen dem.relax_time.")

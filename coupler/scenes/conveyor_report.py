@@ -1,0 +1,146 @@
+"""The conveyor scene's report: bearing loads per station (Table 1 names), equilibrium
+per idler, sag against the string value, analytic baselines, profiles and sections as
+CSV and PNG, and the belt, its DEM wall and the particles as ParaView files."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .. import analytic
+from ..bearing_loads import bearing_loads
+from ..results import plot_lines, write_csv
+from .belt_output import plot_history, write_belt_vtk, write_particles_vtk
+
+G = 9.81
+TABLE1_KEYS = ("Fr1a", "Fr1b", "Fa1", "Fr2a", "Fr2b", "Fr3a", "Fr3b", "Fa3")
+
+
+def mid_sag(mesh, u, a) -> float:
+    """Sag at the first mid-span on the centre line, relative to the stations (m)."""
+    x = mesh.nodes
+    cl = np.abs(x[:, 1]) < 1e-9
+    mid = cl & (np.abs(x[:, 0] - a / 2) < 1e-9)
+    st = cl & (np.abs(x[:, 0]) < 1e-9)
+    if not mid.any() or not st.any():
+        return float("nan")
+    return float(u[st, 2].mean() - u[mid, 2].mean())
+
+
+def report(case, out, summary, bm, model, res, belt_only, parts):
+    """Bearing loads, equilibrium, sag, baselines and profiles of a finished run, into
+    summary (metrics) and files (tables, plots, ParaView)."""
+    b, m = case["belt"], case["bulk"]
+    sol, ff, fac, history = res.solution, res.facet_forces, res.facets, res.history
+    a, B, L = b["pitch"], b["width"], b["pitch"] * b["spans"]
+    mesh = bm.mesh
+    mp = m["density"] * 4.0 / 3.0 * math.pi * m["radius"] ** 3
+    n_on = history[-1]["particles"]
+    mG = n_on * mp / L  # kg/m of material actually on the belt
+    mB = b["mass_per_area"] * _developed_width(mesh)
+    q = (mG + mB) * G
+    # Bearing loads (Table 1 names) per station from the support reactions.
+    st = bearing_loads(sol.reactions, mesh.nodes, bm.rolls)
+    stations = []
+    for s in st:
+        i = s["station"]
+        share = 0.5 if i in (0, bm.n_spans) else 1.0
+        # Reactions are the forces of the rolls on the belt: their upward sum is the roll load.
+        vert = float(sum(sol.reactions[r.nodes, 2].sum() for r in bm.rolls if r.station == i))
+        expect = share * q * a
+        stations.append({**s, "vertical_N": vert, "expected_vertical_N": expect,
+                         "equilibrium_error": (vert - expect) / expect})
+    mid = next(s for s in stations if s["station"] == bm.n_spans // 2)
+    # Stations 0 and `spans` are the two halves of one idler of the periodic belt.
+    ends = [s for s in stations if s["station"] in (0, bm.n_spans)]
+    seam_v = sum(s["vertical_N"] for s in ends)
+    seam = {"station": "0+%d" % bm.n_spans, "vertical_N": seam_v, "expected_vertical_N": q * a,
+            "equilibrium_error": (seam_v - q * a) / (q * a)}
+    table = analytic.baseline_table({"B": B, "l_M": b["centre_roll"], "lam_deg": b["troughing_angle_deg"],
+                                     "gap": b["roll_gap"], "a": a, "rho": m["bulk_density"], "v": b["speed"],
+                                     "m_B": mB, "tensions": (b["tension"],)})
+    sim = {k: mid[k] for k in TABLE1_KEYS}
+    kh = table["krause_hettler"]["bearing"]
+    t1 = analytic.SEED_TABLE1
+    sym = {"Fr_a": _rel(mid["Fr1a"], mid["Fr3a"]), "Fr_b": _rel(mid["Fr1b"], mid["Fr3b"]),
+           # Axial loads can be ~0 (radial roll support): compare their sum with the wing's radial load.
+           "Fa": abs(mid["Fa1"] + mid["Fa3"]) / max(mid["Fr1a"] + mid["Fr1b"], 1e-300)}
+    sag = history[-1]["sag_mid_m"]
+    sag_string = q * a**2 / (8 * b["tension"])
+    summary["bearing_loads_middle_station_N"] = sim
+    summary["bearing_loads_all_stations"] = stations
+    summary["baselines"] = {"krause_hettler_reconstruction_N": kh, "seed_table1_N": t1,
+                            "din22101": table["din22101"], "vdi2341": table["vdi2341"]}
+    summary["metrics"] = {
+        "equilibrium_error_per_station": {str(s["station"]): s["equilibrium_error"] for s in stations},
+        "equilibrium_error_per_idler": {"middle": mid["equilibrium_error"], "seam": seam["equilibrium_error"]},
+        "wing_symmetry": sym,
+        "centre_roll_vs_table1_krause_hettler": {k: (mid[k] - t1["krause_hettler"][k]) / t1["krause_hettler"][k]
+                                                 for k in ("Fr2a", "Fr2b")},
+        "centre_roll_vs_table1_fem_dem": {k: (mid[k] - t1["fem_dem"][k]) / t1["fem_dem"][k] for k in ("Fr2a", "Fr2b")},
+        "sag_mid_span_m": sag, "sag_string_qa2_8T_m": sag_string, "sag_over_string": sag / sag_string,
+        "sag_belt_only_m": mid_sag(mesh, belt_only.u, a),
+        "material_line_load_kg_per_m": mG, "belt_line_load_kg_per_m": mB,
+        "load_cross_section_on_belt_m2": mG / m["bulk_density"],
+        "final_residual_displacement": history[-1]["residual_displacement"],
+        # Iteration 1 is the one-way answer (rigid belt): what two-way coupling changed.
+        "one_way_sag_mid_span_m": history[0]["sag_mid_m"],
+        "one_way_bearing_loads_middle_N": history[0]["bearing_loads_middle_N"],
+        "two_way_vs_one_way_Fr2a": (mid["Fr2a"] - history[0]["bearing_loads_middle_N"]["Fr2a"])
+        / history[0]["bearing_loads_middle_N"]["Fr2a"],
+        "final_residual_load": history[-1]["residual_load"],
+    }
+    text = analytic.format_baseline_table(table, sim)
+    (out / "bearing_loads.txt").write_text(text + "\n")
+    rows = {k: [sim[k], kh[k], t1["krause_hettler"][k], t1["fem_dem"][k]] for k in TABLE1_KEYS}
+    (out / "bearing_loads.csv").write_text(
+        "source," + ",".join(f"{k} [N]" for k in TABLE1_KEYS) + "\n" + "\n".join(
+            name + "," + ",".join(f"{rows[k][i]:.2f}" for k in TABLE1_KEYS)
+            for i, name in enumerate(["simulation", "krause_hettler_reconstruction", "table1_krause_hettler",
+                                      "table1_fem_dem"])) + "\n")
+    # Longitudinal profile on the centre line and transverse sections at the mid-spans.
+    x = mesh.nodes
+    cl = np.flatnonzero(np.abs(x[:, 1]) < 1e-9)
+    cl = cl[np.argsort(x[cl, 0])]
+    xs = x[cl, 0]
+    string = q / (2 * b["tension"]) * np.mod(xs, a) * (a - np.mod(xs, a))
+    write_csv(out / "deflection_longitudinal.csv", {"x": xs, "w": sol.u[cl, 2], "w_belt_only": belt_only.u[cl, 2],
+                                                    "w_string": -string}, {"x": "m", "w": "m", "w_belt_only": "m",
+                                                                          "w_string": "m"})
+    if case["output"]["plots"]:
+        plot_lines(out / "deflection_longitudinal.png", xs,
+                   {"coupled FE-DEM (centre line)": 1e3 * sol.u[cl, 2],
+                    "belt self-weight only": 1e3 * belt_only.u[cl, 2],
+                    "string q x (a - x) / (2T)": -1e3 * string},
+                   "x along the belt [m]", "vertical displacement [mm]",
+                   f"{case['case']['name']}: sag {1e3 * sag:.1f} mm vs qa²/(8T) = {1e3 * sag_string:.1f} mm",
+                   styles={"string q x (a - x) / (2T)": "k--"})
+    for k in range(b["spans"]):
+        xm = (k + 0.5) * a
+        sec = np.flatnonzero(np.abs(x[:, 0] - xm) < 1e-9)
+        sec = sec[np.argsort(x[sec, 1])]
+        write_csv(out / f"section_midspan_{k + 1}.csv",
+                  {"y": x[sec, 1], "z": x[sec, 2], "u_y": sol.u[sec, 1], "u_z": sol.u[sec, 2]},
+                  {"y": "m", "z": "m", "u_y": "m", "u_z": "m"})
+        if case["output"]["plots"] and k == 0:
+            plot_lines(out / "section_midspan.png", x[sec, 1],
+                       {"undeformed": 1e3 * x[sec, 2], "deformed (x 1)": 1e3 * (x[sec, 2] + sol.u[sec, 2])},
+                       "y across the belt [m]", "z [mm]", f"transverse section at mid-span x = {xm:g} m")
+    if case["output"]["plots"]:
+        plot_history(out / "convergence.png", history)
+    if case["output"]["vtk"]:
+        model.write(out / "belt.xdmf", sol)
+        write_belt_vtk(out / "belt_traction.vtu", fac, ff.mean)
+        write_particles_vtk(out / "particles.vtu", parts)
+
+
+def _developed_width(mesh) -> float:
+    """Belt width along its surface: mesh area / length along x."""
+    from meshes.facets import facets_from_mesh as f
+
+    fac = f(mesh)
+    return float(fac.areas().sum() / np.ptp(mesh.nodes[:, 0]))
+
+
+def _rel(p, q) -> float:
+    return abs(p - q) / max(abs(p), abs(q), 1e-300)

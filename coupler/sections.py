@@ -1,0 +1,73 @@
+"""Case sections every scene shares: [case], [dem], [transfer], [coupling], [output].
+
+A scene adds its own sections (its geometry, its bulk material) in its plug-in
+(``coupler/scenes/``). Every key is declared once with its type, SI unit and range.
+"""
+from __future__ import annotations
+
+from .schema import Key, Section
+
+# dt / Rayleigh time above which a Hertzian DEM run is not trusted (the usual rule of thumb
+# for granular DEM); refused before any engine starts. Defined here once.
+RAYLEIGH_LIMIT = 0.2
+
+
+def case_section(kinds) -> Section:
+    return Section("What the case is.", {
+        "name": Key(str, "case name, used in summary.json"),
+        "kind": Key(str, "which scene to build", choices=tuple(kinds)),
+        "description": Key(str, "one line for humans", default=""),
+    })
+
+
+DEM = Section("DEM run control.", {
+    "engine": Key(str, "DEM engine", default="liggghts", choices=("liggghts",)),
+    "timestep": Key(float, f"DEM time step; must stay below {100 * RAYLEIGH_LIMIT:g} % of the Rayleigh time",
+                    unit="s", gt=0.0),
+    "settle_time": Key(float, "time to let the poured bed settle before any averaging", unit="s", gt=0.0),
+    "relax_time": Key(float, "time after each shape update before forces are sampled (each staged swap "
+                      "relaxes a quarter of it more)", unit="s", default=0.01, min=0.0),
+    "average_time": Key(float, "length of the force-averaging window", unit="s", gt=0.0),
+    "sample_interval": Key(float, "time between force samples inside the window", unit="s", gt=0.0),
+    "ranks": Key(int, "MPI ranks of the DEM run (1 = serial)", default=1, min=1, max=256),
+    "executable": Key(str, "LIGGGHTS binary (name on PATH or path)", default="liggghts"),
+    "extra_commands": Key(list, "raw LIGGGHTS commands appended to the scene set-up (expert use)",
+                          item=str, default=[]),
+    "max_jump": Key(float, "largest mesh displacement per swap, as a fraction of the particle radius",
+                    default=0.1, gt=0.0, max=0.5),
+    "silence_timeout": Key(float, "stop with an error when the DEM engine prints nothing for this long "
+                           "(a hung engine; LIGGGHTS prints thermo lines while it runs)", unit="s",
+                           default=600.0, gt=0.0),
+    "lost_fraction_limit": Key(float, "stop when more than this fraction of the particles is behind the "
+                               "wall or has left the domain", default=0.001, gt=0.0, max=0.5),
+})
+
+TRANSFER = Section("How DEM facet forces become FE nodal forces.", {
+    "method": Key(str, "load transfer method", default="paper",
+                  choices=("paper", "consistent", "contact")),
+    "compare": Key(list, "further methods whose FE deflection is reported side by side", item=str,
+                   default=[], choices=("paper", "consistent", "contact")),
+    "split": Key(str, "STL facets per element: coarse (seed: quad 2, triangle 1) or fine (quad 8, tri 4)",
+                 default="coarse", choices=("coarse", "fine")),
+})
+
+COUPLING = Section("The two-way iteration (coupler/coupling/fixed_point.py).", {
+    "mode": Key(str, "two-way (iterate shape and loads) or one-way (rigid wall: loads, deflection once)",
+                default="two-way", choices=("two-way", "one-way")),
+    "max_iterations": Key(int, "coupling iterations at most (iteration 1 is the one-way answer)",
+                          default=2, min=1, max=200),
+    "tolerance_displacement": Key(float, "convergence: max |u_fe - u_wall| (the unrelaxed FE answer against "
+                                  "the shape the DEM wall has), relative to the max deflection",
+                                  default=0.01, gt=0.0),
+    "tolerance_load": Key(float, "convergence: change of the nodal-force field between iterations, "
+                          "relative L2 norm", default=0.01, gt=0.0),
+    "relaxation": Key(str, "displacement update: constant under-relaxation or Aitken",
+                      default="aitken", choices=("constant", "aitken")),
+    "relaxation_factor": Key(float, "constant factor, or Aitken's first factor", default=0.7,
+                             gt=0.0, max=1.0),
+})
+
+OUTPUT = Section("What is written besides summary.json.", {
+    "vtk": Key(bool, "write belt displacement for ParaView", default=True),
+    "plots": Key(bool, "write PNG plots", default=True),
+}, required=False)

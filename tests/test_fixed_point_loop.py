@@ -1,0 +1,199 @@
+"""The one coupling loop (coupler/coupling/fixed_point.py) driven by fake engines.
+
+Unit tests of the coupler's own logic: a linear spring structure (u = F / k per node)
+and a fake DEM whose load depends on the wall shape (F = F0 + c u_wall, plus seeded
+noise). The fixed point is known in closed form: u* = F0 / (k - c). The real engines
+are exercised by the integration tests (test_conveyor.py, test_beam_validation.py).
+"""
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from adapters.interfaces import FacetForces, StructureSolution
+from coupler.coupling.fixed_point import HISTORY_KEYS, FixedPointLoop, LoopSettings
+from coupler.errors import StabilityError
+from coupler.progress import Progress
+from coupler.timing import Timers
+
+N = 12  # nodes (= facets: the fake wall is the node set itself)
+
+
+class SpringStructure:
+    """u_z = F_z / k per node, reactions = -F."""
+    n_dofs, timings = N, {}
+
+    def __init__(self, k):
+        self.k = np.asarray(k, float)
+        self.solves = 0
+
+    def solve(self, nodal_forces=None, self_weight=False):
+        self.solves += 1
+        f = np.asarray(nodal_forces, float)
+        u = np.zeros((N, 3))
+        u[:, 2] = f[:, 2] / self.k
+        return StructureSolution(u, -f, np.zeros((N, 3)), np.zeros((N, 3)))
+
+
+class ShapeDependentDem:
+    """Vertical load F0 + c * u_wall per node, two independent noisy half windows."""
+
+    def __init__(self, F0, c, noise=0.0, seed=1, lost_after=None):
+        self.F0, self.c, self.noise = np.asarray(F0, float), np.asarray(c, float), noise
+        self.rng = np.random.default_rng(seed)
+        self.u_wall = np.zeros((N, 3))
+        self.scene = SimpleNamespace(timestep=1e-4, periodic=(False, False, False))
+        self.step, self.walls, self.lost_after = 0, 0, lost_after
+
+    def average_forces(self, seconds, interval, label="average"):
+        self.step += int(round(seconds / self.scene.timestep))
+        exact = np.zeros((N, 3))
+        exact[:, 2] = self.F0 + self.c * self.u_wall[:, 2]
+        halves = np.stack([exact + self.noise * np.abs(exact).max() * self.rng.standard_normal((N, 3))
+                           for _ in range(2)])
+        mean = halves.mean(axis=0)
+        return FacetForces(mean, np.zeros(3), mean.sum(axis=0)[None, :], 20, seconds, halves=halves)
+
+    def set_wall(self, facets, surface_velocity=None, relax=0.0, label="swap", drop_temporary_walls=False):
+        self.u_wall = facets.u.copy()
+        self.walls += 1
+        self.step += int(round(relax / self.scene.timestep))
+
+    def advance(self, seconds, label):
+        self.step += int(round(seconds / self.scene.timestep))
+
+    def particles(self, label="snapshot"):
+        # particles above the wall; from `lost_after` swaps on, 10 of 100 have left the domain
+        n = 100 if self.lost_after is None or self.walls < self.lost_after else 90
+        return SimpleNamespace(position=np.tile([0.3, 0.3, 1.0], (n, 1)))
+
+
+class FakeWall:
+    """One small horizontal triangle per node at the node's displaced height."""
+
+    def __init__(self, u):
+        self.u = np.array(u, float)
+        base = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+        self.vertices = np.stack([base + [i, 0.0, self.u[i, 2]] for i in range(N)])
+
+    def centroids(self):
+        return self.vertices.mean(axis=1)
+
+    def normals(self):
+        return np.tile([0.0, 0.0, 1.0], (N, 1))
+
+
+class NodeWallProblem:
+    """The wall follows the displacement field; forces map one to one onto nodes."""
+    nodes = np.zeros((N, 3))
+
+    def wall(self, u, label):
+        return FakeWall(u)
+
+    def nodal_forces(self, forces, facets):
+        return forces.mean
+
+    def linear_nodal_forces(self, facet_forces, facets):
+        return facet_forces
+
+    def observe(self, solution):
+        return {"u_mid_m": float(solution.u[N // 2, 2])}
+
+
+def run_loop(dem, k, **kw):
+    s = dict(max_iterations=400, tolerance_displacement=1e-6, tolerance_load=1e-6, relaxation="constant",
+             relaxation_factor=0.5, average_time=0.01, sample_interval=0.001, relax_time=0.001,
+             swap_relax_time=0.0005, max_jump=1e9, radius=1.0)
+    ref = kw.pop("lost_reference", None)
+    s.update(kw)
+    settings = LoopSettings(**s)
+    loop = FixedPointLoop(NodeWallProblem(), dem, SpringStructure(k), settings, Timers(),
+                          Progress(settings.work(), quiet=True), lost_reference=ref)
+    return loop.run(FakeWall(np.zeros((N, 3)))), loop
+
+
+# a stiff, non-scalar problem: the fixed-point map's gain g = c/k spans [-0.9, 0.9] across nodes
+K = np.full(N, 1.0e4)
+C = np.linspace(-0.9, 0.9, N) * K
+F0 = -np.linspace(50.0, 150.0, N)
+U_STAR = F0 / (K - C)
+
+
+@pytest.mark.parametrize("relaxation,factor", [("constant", 0.5), ("aitken", 0.5)])
+def test_converges_to_the_known_fixed_point(relaxation, factor):
+    res, _ = run_loop(ShapeDependentDem(F0, C), K, relaxation=relaxation, relaxation_factor=factor)
+    assert res.converged and res.ended_by == "converged"
+    # the criterion bounds |u_fe - u_wall| by 1e-6 max|u|; the fixed-point error is that residual
+    # amplified by at most 1 / (1 - max|g|) = 10 on this map
+    err = np.abs(res.solution.u[:, 2] - U_STAR).max() / np.abs(U_STAR).max()
+    assert err < 10 * 1e-6
+    assert all(set(HISTORY_KEYS) - {"particles", "behind_wall", "left_domain", "lost_fraction"} <= set(h)
+               for h in res.history)
+
+
+def test_aitken_needs_fewer_iterations_than_constant_relaxation():
+    n = {r: len(run_loop(ShapeDependentDem(F0, C), K, relaxation=r, relaxation_factor=0.5)[0].history)
+         for r in ("constant", "aitken")}
+    assert n["aitken"] < n["constant"] < 400
+
+
+def test_small_relaxation_factor_is_not_false_convergence():
+    # omega = 0.05: the relaxed step omega * residual drops below a 3 % tolerance long before the
+    # shape is right; the true residual |u_fe - u_wall| must keep the loop from stopping.
+    res, _ = run_loop(ShapeDependentDem(F0, C), K, relaxation="constant", relaxation_factor=0.05,
+                      tolerance_displacement=0.03, tolerance_load=1.0, max_iterations=8)
+    relaxed_steps = [0.05 * h["residual_displacement"] for h in res.history[1:]]
+    assert max(relaxed_steps) < 0.03  # what the old criterion judged: "converged" from iteration 2
+    assert res.converged is False and res.ended_by == "max_iterations"
+    assert res.history[-1]["residual_displacement"] > 0.03
+
+
+def test_max_iterations_reached_reports_not_converged_with_residual():
+    res, _ = run_loop(ShapeDependentDem(F0, C), K, max_iterations=3)
+    assert res.converged is False and res.ended_by == "max_iterations" and len(res.history) == 3
+    assert res.history[-1]["residual_displacement"] > 1e-6 and res.history[-1]["relaxation_factor"] is None
+    assert res.history[0]["residual_displacement"] == pytest.approx(1.0)  # rigid wall: the whole answer
+    assert res.history[0]["residual_load"] is None
+
+
+def test_one_way_mode_is_one_iteration_without_convergence_verdict():
+    res, loop = run_loop(ShapeDependentDem(F0, C), K, mode="one-way")
+    assert len(res.history) == 1 and res.converged is None and res.ended_by == "one-way"
+    assert loop.n_swaps == 0
+
+
+def test_noise_bounds_the_criteria_and_is_estimated_from_half_windows():
+    # 2 % noise per half window (of the largest force): the load field changes by about that
+    # between windows; a 1e-6 tolerance cannot be met, the bound becomes 2 x the noise.
+    # (Aitken is not used here: on noisy residuals its factor collapses to W_MIN and the
+    # deterministic error then decays by only 0.5 % per iteration on this map.)
+    c = np.linspace(-0.5, 0.5, N) * K  # a milder map: the residual bounds the error by 1/(1 - 0.5)
+    res, _ = run_loop(ShapeDependentDem(F0, c, noise=0.02, seed=7), K, relaxation="constant",
+                      max_iterations=60)
+    h = res.history[-1]
+    assert h["noise_load"] is not None and h["bounds"]["load_by"] == "noise"
+    # expected size of the change from noise alone: per-component std 0.02 max|F| / sqrt(2) per
+    # full window, difference of two windows sqrt(2) x that -> 0.02 max|F| sqrt(3N)/||F||
+    F = np.abs(F0)
+    expect = 0.02 * F.max() * np.sqrt(3 * N) / np.linalg.norm(F)
+    assert 0.5 * expect < h["noise_load"] < 2.0 * expect
+    assert res.converged  # within noise, and said so by the bounds
+    # |u_wall - u*| <= |u_fe - u_wall| / (1 - max|g|) = 2 x the residual bound; u_fe adds its own
+    # noise (about the noise estimate) on top
+    u_star = F0 / (K - c)
+    err = np.abs(res.solution.u[:, 2] - u_star).max() / np.abs(u_star).max()
+    assert err < 2 * h["bounds"]["displacement"] + 2 * h["noise_displacement"]
+
+
+def test_jumps_are_staged_into_several_swaps():
+    dem = ShapeDependentDem(F0, C)
+    res, loop = run_loop(dem, K, max_iterations=2, max_jump=0.1, radius=1e-3)
+    # the first update moves the wall by max|u_fe| = 150 / (1e4 * 0.1) ... ~ up to 15 mm: > 100 swaps of 0.1 mm
+    first = np.abs(res.history[0]["w_max_m"])
+    assert loop.n_swaps == int(np.ceil(first / 1e-4 - 1e-9)) and dem.walls == loop.n_swaps
+
+
+def test_lost_particles_stop_the_loop_with_advice():
+    dem = ShapeDependentDem(F0, C, lost_after=1)
+    with pytest.raises(StabilityError, match="dem.max_jump"):
+        run_loop(dem, K, max_iterations=5, lost_reference=100, lost_fraction_limit=0.001)

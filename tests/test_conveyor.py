@@ -74,5 +74,7 @@ def test_one_way_mode(tmp_path, cli):
     s = json.loads((case / "results" / "summary.json").read_text())
     assert s["mode"] == "one-way" and s["iterations"] == 1 and s["converged"] is None
     assert s["history"][0]["swaps"] == 0
-    assert not list((case / "results" / "dem").glob("belt_001.stl"))
+    # every wall the DEM got is the undeformed belt (the start and the belt start re-import it)
+    walls = sorted((case / "results" / "dem").glob("belt_*.stl"))
+    assert len(walls) == 2 and walls[0].read_bytes() == walls[1].read_bytes()
     assert abs(s["metrics"]["equilibrium_error_per_idler"]["middle"]) <= 0.03

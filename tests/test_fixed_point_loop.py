@@ -197,3 +197,11 @@ def test_lost_particles_stop_the_loop_with_advice():
     dem = ShapeDependentDem(F0, C, lost_after=1)
     with pytest.raises(StabilityError, match="dem.max_jump"):
         run_loop(dem, K, max_iterations=5, lost_reference=100, lost_fraction_limit=0.001)
+
+
+def test_history_keys_are_documented_once_and_in_step_with_the_docs():
+    from conftest import ROOT
+
+    doc = (ROOT / "docs" / "architecture.md").read_text()
+    rows = {line.split("|")[1].strip() for line in doc.splitlines() if line.startswith("| ")}
+    assert set(HISTORY_KEYS) <= rows, set(HISTORY_KEYS) - rows

@@ -1,13 +1,15 @@
 """Linear pre-tensioned orthotropic Reissner–Mindlin (Naghdi) shell in DOLFINx (0.5.2 and 0.9).
 
-Public API (SI units: m, N, Pa, kg)::
+Formulation, quadrature choices, supports and the measured validity of the
+linearisation: ``docs/shell-theory.md``. Public API (SI units: m, N, Pa, kg)::
 
-    from adapters.dolfinx_shell import ShellMaterial, Support, ShellModel
+    from adapters.dolfinx_shell import ShellMaterial, ShellSection, Support, ShellModel
 
     mat = ShellMaterial(E_L, E_T, G_LT, G_13, G_23, nu_LT, thickness, mass_per_area)
+    sec = ShellSection(A, B, D, S, thickness, mass_per_area)   # or coupler.belt_section
     sup = [Support(nodes, (1, 2)), Support(nodes2, (0, 1, 2), rotations=(0,)),
            Support(roll.nodes, direction=radial_direction(roll))]  # meshes.belt_geometry
-    model = ShellModel(shell_mesh, mat, sup, tension=10e3, axis=(1, 0, 0),
+    model = ShellModel(shell_mesh, mat or sec, sup, tension=10e3, axis=(1, 0, 0),
                        gravity=(0, 0, -9.81), comm=MPI.COMM_SELF)
     sol = model.solve(nodal_forces, self_weight=True)   # nodal_forces: (N, 3) [N]
     sol.u           # (N, 3) displacement [m] in the INPUT node order of shell_mesh
@@ -17,79 +19,17 @@ Public API (SI units: m, N, Pa, kg)::
     sol.timings     # {"rhs", "solve", "reactions"} [s]
     model.write("out.xdmf" or "out.pvd", sol)
     model.n_dofs, model.timings   # {"mesh", "compile", "assembly", "factorisation"} [s]
+    model.section, model.material # the ShellSection used; the material/section passed in
     model.weight                 # (3,) total self-weight force vector [N]
     model.area_load(p)           # (N, 3) consistent nodal forces of a uniform traction p [Pa]
 
-Formulation (one cell type per model: ``triangle6`` or ``quad9`` of a :class:`ShellMesh`):
-
-* unknowns: displacement u (3 global components) and rotation vector theta (3 global
-  components), degree 2; on triangles both are enriched with the cubic bubble (P2+B3).
-  The director change is theta x n, so folds (trough edges) need no special treatment.
-* local frame per quadrature point from the geometry Jacobian: e3 = unit normal,
-  e1 = ``axis`` projected onto the tangent plane (belt direction), e2 = e3 x e1.
-* membrane strain sym(e_a . grad u . e_b), curvature of theta x n with n frozen per
-  point (exact on flat facets, which is what the belt meshes are), transverse shear
-  e3 . grad u . e_a + (theta x e3) . e_a, drilling strain theta.e3 - in-plane rotation,
-  penalised with a small stiffness ``drill * G_LT * t`` (Hughes–Brezzi type).
-* shear locking: the transverse shear energy is integrated with the reduced rule (3
-  points on triangles, 2x2 Gauss on quads), everything else with the full rule (degree
-  4), except the drilling penalty, which is integrated exactly: degree 4 on Q9 (3x3
-  Gauss), degree 6 on P2+B3 triangles (theta_z is cubic there). theta_z enters K only
-  through the drilling penalty (an L2 term), so any rule that does not integrate the
-  theta_z mass exactly can leave theta_z fields that vanish at every quadrature point,
-  i.e. zero-energy modes of K: on the reduced rule 45 of them on a 20 x 2 Q9 strip (up
-  to 1e6 rad on a troughed belt); on the 6-point degree-4 rule one global P2+B3 mode
-  (vertex : midside : bubble values 0.239 : -0.398 : 0.885, the symmetric kernel of the
-  rule) - K singular, and the LU solve, hence Newton in shell_nonlinear, left an
-  arbitrary, solver-dependent amount of it in theta_z (1e-5 rad with DOLFINx 0.5.2,
-  1e-4 with 0.9 on the tensioned triangle strip). Displacements and reactions are
-  unaffected by such modes. Constraint counting: P2+B3 has 3 nodes per triangle (9 bending dofs vs 6
-  shear constraints), Q9 has 4 nodes per quad (12 vs 8): ratio 1.5, lock-free; the
-  Navier tests at a/h = 1000 demonstrate it.
-* pre-tension T [N] along e1, spread over the belt width B (``width``, default mesh area
-  / extent along ``axis``): membrane prestress N0 = T/B [N/m]; its geometric stiffness
-  int N0 (grad u e1).(grad v e1) dA linearises about the pre-tensioned shape. The
-  prestress is in equilibrium with a dead traction T at the belt ends (take-up), which
-  therefore adds no load and no constraint: leave the ends free along the belt and fix
-  the belt axially at a single place only.
-* supports: homogeneous constraints on global translation components (0, 1, 2 = x, y, z)
-  and optionally rotation components of given input nodes, or (``Support(nodes,
-  direction=d)``) on the single component u . d only (a roll pushing along its radial
-  direction, free tangentially). Direction constraints are exact: at those nodes the
-  translation triple is rotated into a local orthonormal basis whose first vector(s)
-  span the constrained direction(s) (plus any global components other Supports fix on
-  the same node), K_loc = T^T K T (one sparse PtAP, before the single factorisation),
-  and the local constrained dofs are eliminated like the global ones. Reactions are
-  reported in global x, y, z; at a direction node the reaction is the constraint force
-  along d (+ the fixed global components), so sum(reactions) + loads = 0 as before.
-  Prescribed non-zero displacements are not supported.
-* K is assembled and LU-factorised once (MUMPS when PETSc has it); every ``solve`` is a
-  forward/back substitution.
-
-Validity of the linearisation (measured with :mod:`adapters.shell_nonlinear`, the same
-shell with the Green–Lagrange membrane strain, dead take-up traction, solved by Newton;
-tests/test_shell_nonlinear.py). Sag ratio s = q a / (8 T) (linear sag over the span):
-
-* flexible strip, pinned, one end sliding under the dead T (supports on material points,
-  as in this model): the nonlinear sag follows the exact catenary with horizontal tension
-  T to 2e-4 (the EI correction) up to s = 10 %; the linear sag is too large by
-  1e-4, 4e-4, 1.6e-3, 3.6e-3, 6.4e-3, 9.9e-3, 1.9e-2, 3.9e-2 at s = 0.5, 1, 2, 3, 4, 5,
-  7, 10 % (~ 4 s^2): **within 1 % up to s = 5.0 %** (closed form 5.02 %,
-  ``shell_validity.sag_ratio_limit(tension_at="dead_end")``). For a fixed idler pitch the
-  closed forms give 3.3 % (T = tension at the idlers, a belt wrapping free-rolling idlers)
-  and 8.7 % (T = mid-span tension); a model whose supports move with the material
-  cannot represent a fixed pitch, so 3.3 % is the conservative figure for a real belt.
-* troughed seed belt (B = 0.8 m, a = 1 m, 30 deg, E_L t / N0 ~ 1.4e4, radial roll
-  supports) under self-weight, s = 0.32 %: centre sag 2e-4, roll forces 9e-4, but the
-  wing-edge deflection 4.8e-3 off the nonlinear one - growing linearly with the load (the
-  non-uniform sag across the trough stretches the axially stiff belt unevenly and
-  redistributes the tension over the width), so local wing deflections leave 1 % at about
-  twice the self-weight (s ~ 0.7 %), roll forces at about s ~ 4 % (0.8 % at s = 3.2 %).
+Energy per area: eps.A.eps + 2 eps.B.kappa + kappa.D.kappa + gamma.S.gamma (section
+stiffness about the mid-surface, :class:`~adapters.interfaces.ShellSection`), plus the
+pre-tension's geometric stiffness and a small drilling penalty.
 """
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
 
 import numpy as np
 import ufl
@@ -100,95 +40,23 @@ from petsc4py import PETSc
 from meshes.shell_mesh import ShellMesh
 
 from . import dolfinx_compat as compat
+from .interfaces import KAPPA_SHEAR, ShellMaterial, ShellSection, Support  # noqa: F401  (re-exported)
+from .interfaces import StructureSolution as ShellSolution
 
-KAPPA_SHEAR = 5.0 / 6.0  # shear correction factor of a homogeneous section
 Q_FULL = 4  # quadrature degree of membrane, bending, prestress and loads
 Q_REDUCED = 2  # transverse shear (3-point rule / 2x2 Gauss)
 # drilling penalty: exact for the theta_z mass (P2+B3: cubic^2; Q9: 3x3 Gauss is exact);
-# the 6-point degree-4 triangle rule leaves one zero-energy theta_z mode (module docstring)
+# the 6-point degree-4 triangle rule leaves one zero-energy theta_z mode (docs/shell-theory.md)
 Q_DRILL = {"triangle6": 6, "quad9": 4}
 
 
-@dataclass
-class ShellMaterial:
-    """Orthotropic belt, L = along ``axis`` (e1), T = across (e2), 3 = normal.
-
-    Moduli in Pa, thickness in m, mass_per_area in kg/m^2. ``nu_LT`` is the Poisson
-    ratio of transverse contraction under longitudinal stress (nu_TL = nu_LT E_T/E_L).
-    """
-    E_L: float
-    E_T: float
-    G_LT: float
-    G_13: float
-    G_23: float
-    nu_LT: float
-    thickness: float
-    mass_per_area: float = 0.0
-
-    @classmethod
-    def isotropic(cls, E: float, nu: float, thickness: float, mass_per_area: float = 0.0) -> "ShellMaterial":
-        G = E / (2.0 * (1.0 + nu))
-        return cls(E, E, G, G, G, nu, thickness, mass_per_area)
-
-    def plane_stress(self) -> np.ndarray:
-        """3x3 reduced stiffness Q [Pa] acting on (eps11, eps22, 2 eps12)."""
-        nu_TL = self.nu_LT * self.E_T / self.E_L
-        d = 1.0 - self.nu_LT * nu_TL
-        return np.array([[self.E_L / d, self.nu_LT * self.E_T / d, 0.0],
-                         [self.nu_LT * self.E_T / d, self.E_T / d, 0.0],
-                         [0.0, 0.0, self.G_LT]])
-
-
-@dataclass
-class Support:
-    """Homogeneous constraints on the input ``nodes``.
-
-    * ``components``: global translation components (0, 1, 2 = x, y, z) fixed to zero
-      (default (0, 1, 2); default () when ``direction`` is given);
-    * ``rotations``: rotation components (about global x, y, z) fixed to zero;
-    * ``direction``: unit 3-vector, or (len(nodes), 3) per-node vectors (normalised here):
-      only the displacement component u . d of each node is fixed to zero, the two
-      tangential components stay free (a roll pushing along its radial direction).
-      ``components`` must then be empty (ValueError otherwise); to fix a further
-      global component at such a node, add a second Support on it, e.g.
-      ``Support([n], (0,))`` - constraints of several Supports on a node combine.
-    """
-    nodes: np.ndarray
-    components: tuple | None = None
-    rotations: tuple = ()
-    direction: np.ndarray | None = None
-
-    def __post_init__(self):
-        nodes = np.asarray(self.nodes, dtype=np.int64).ravel()
-        self.nodes, first = np.unique(nodes, return_index=True)
-        self.rotations = tuple(int(r) for r in self.rotations)
-        if self.direction is None:
-            self.components = (0, 1, 2) if self.components is None else tuple(int(c) for c in self.components)
-            return
-        if self.components is not None and len(tuple(self.components)) > 0:
-            raise ValueError("Support: give either translation components or a direction, not both "
-                             "(add a second Support on the same nodes to combine them)")
-        self.components = ()
-        d = np.asarray(self.direction, dtype=float)
-        if d.shape == (3,):
-            d = np.broadcast_to(d, (len(self.nodes), 3))
-        elif d.shape == (len(nodes), 3):
-            d = d[first]  # follow the sorted, de-duplicated node order
-        else:
-            raise ValueError(f"Support.direction must be (3,) or ({len(nodes)}, 3), got {d.shape}")
-        n = np.linalg.norm(d, axis=1)
-        if np.any(n < 1e-12) or not np.all(np.isfinite(n)):
-            raise ValueError("Support.direction has a zero or non-finite vector")
-        self.direction = d / n[:, None]
-
-
-@dataclass
-class ShellSolution:
-    u: np.ndarray  # (N, 3) m
-    reactions: np.ndarray  # (N, 3) N
-    moments: np.ndarray  # (N, 3) N m
-    rotations: np.ndarray  # (N, 3) rad
-    timings: dict = field(default_factory=dict)
+def as_section(material_or_section) -> ShellSection:
+    """The :class:`ShellSection` of a ShellMaterial (homogeneous) or a ShellSection, validated."""
+    if isinstance(material_or_section, ShellSection):
+        return material_or_section.validate()
+    if isinstance(material_or_section, ShellMaterial):
+        return material_or_section.section().validate()
+    raise TypeError(f"expected a ShellMaterial or a ShellSection, got {type(material_or_section).__name__}")
 
 
 def _frame(msh, axis):
@@ -218,9 +86,13 @@ def _strains(u, th, e1, e2, e3):
 
 
 class ShellModel:
-    """Assembled and factorised shell; see the module docstring."""
+    """Assembled and factorised shell; see the module docstring and docs/shell-theory.md.
 
-    def __init__(self, mesh: ShellMesh, material: ShellMaterial, supports: list[Support],
+    ``material``: a :class:`ShellMaterial` (homogeneous, converted by ``.section()``) or a
+    :class:`ShellSection`; ``self.material`` keeps what was passed, ``self.section`` the
+    section the forms use."""
+
+    def __init__(self, mesh: ShellMesh, material: ShellMaterial | ShellSection, supports: list[Support],
                  tension: float = 0.0, axis=(1.0, 0.0, 0.0), gravity=(0.0, 0.0, -9.81),
                  comm=MPI.COMM_SELF, width: float | None = None, drill: float = 1e-3):
         if comm.size != 1:
@@ -231,6 +103,7 @@ class ShellModel:
             raise ValueError("one block of triangle6 or quad9 cells is required by DOLFINx")
         cell_type = mesh.blocks[0].cell_type
         self.mesh, self.material, self.supports = mesh, material, list(supports)
+        self.section = sec = as_section(material)
         self.n_nodes = len(mesh.nodes)
         cells = mesh.blocks[0].cells[:, compat.gmsh_to_dolfinx_perm(cell_type)]
         self.msh = compat.create_manifold_mesh(comm, cells, mesh.nodes, cell_type)
@@ -240,16 +113,22 @@ class ShellModel:
         self.timings["mesh"] = time.perf_counter() - t0
 
         t0 = time.perf_counter()
-        msh, mat = self.msh, material
+        msh = self.msh
         const = lambda v: fem.Constant(msh, compat.SCALAR(v) if np.ndim(v) == 0 else np.asarray(v, dtype=compat.SCALAR))
         self.c_axis = const(np.asarray(axis, float) / np.linalg.norm(axis))
-        self.c_Q = const(mat.plane_stress())
-        self.c_t = const(mat.thickness)
-        self.c_G = const([mat.G_13, mat.G_23])
-        self.c_kd = const(drill * mat.G_LT)
+        self.c_A, self.c_B, self.c_D, self.c_S = (const(m) for m in (sec.A, sec.B, sec.D, sec.S))
+        self.c_kd = const(drill * sec.A[2, 2])  # drilling penalty: drill x in-plane shear stiffness
         self.c_N0 = const(0.0)
-        self.c_alpha = self._psri_weight(mat.thickness)
-        self.c_mg = const(mat.mass_per_area * np.asarray(gravity, float))
+        # PSRI weight from the bending thickness t_b = sqrt(12 D11 / A11) (D11 about the neutral
+        # surface, = D11 when B = 0), not the geometric thickness: the weight (t/h)^2 stands for
+        # the ratio of bending to shear stiffness at the element scale and was tuned
+        # (tests/test_shell_plate.py) on homogeneous sections, where t_b = t exactly (old results
+        # reproduce). A layered belt bends like a much thinner plate than its rubber covers
+        # suggest (ST2500 preset: t_b = 2.8 mm vs t = 21 mm); the geometric t would put most of
+        # its shear energy on the full rule, which locks in thin bending. t_b ignores S: a
+        # section with S >> A66 gets too much full rule (docs/shell-theory.md).
+        self.c_alpha = self._psri_weight(sec.bending_thickness)
+        self.c_mg = const(sec.mass_per_area * np.asarray(gravity, float))
         e1, e2, e3 = _frame(msh, self.c_axis)
         self.frame = (e1, e2, e3)
         (u, th), (v, ph) = ufl.TrialFunctions(self.V), ufl.TestFunctions(self.V)
@@ -258,12 +137,15 @@ class ShellModel:
         dxF = ufl.dx(domain=msh, metadata={"quadrature_degree": Q_FULL})
         dxR = ufl.dx(domain=msh, metadata={"quadrature_degree": Q_REDUCED})
         dxD = ufl.dx(domain=msh, metadata={"quadrature_degree": Q_DRILL[cell_type]})
-        t, Q, G = self.c_t, self.c_Q, self.c_G
-        a = (t * ufl.dot(ev, ufl.dot(Q, eu)) + t ** 3 / 12 * ufl.dot(kv, ufl.dot(Q, ku))) * dxF \
+        A, B, D, S = self.c_A, self.c_B, self.c_D, self.c_S
+
+        def q(x, M, y):  # x . M . y
+            return ufl.dot(x, ufl.dot(M, y))
+
+        a = (q(ev, A, eu) + q(ev, B, ku) + q(kv, B, eu) + q(kv, D, ku)) * dxF \
             + self.c_N0 * ufl.dot(ufl.dot(ufl.grad(v), e1), ufl.dot(ufl.grad(u), e1)) * dxF \
-            + self.c_alpha * KAPPA_SHEAR * t * (G[0] * gu[0] * gv[0] + G[1] * gu[1] * gv[1]) * dxF \
-            + (1 - self.c_alpha) * KAPPA_SHEAR * t * (G[0] * gu[0] * gv[0] + G[1] * gu[1] * gv[1]) * dxR \
-            + self.c_kd * t * du * dv * dxD
+            + self.c_alpha * q(gv, S, gu) * dxF + (1 - self.c_alpha) * q(gv, S, gu) * dxR \
+            + self.c_kd * du * dv * dxD
         self.a_ufl, self.dx_full = a, dxF  # shared with shell_nonlinear (same forms, nonlinear membrane)
         self.a = compat.form(a)
         self.L_sw = compat.form(ufl.dot(self.c_mg, v) * dxF)
@@ -350,7 +232,8 @@ class ShellModel:
         return T
 
     def _psri_weight(self, thickness: float):
-        """DG0 field alpha = min(1, (t/h)^2), h = cell diameter from the corner nodes.
+        """DG0 field alpha = min(1, (t/h)^2), h = cell diameter from the corner nodes,
+        t = ``thickness`` (the section's bending thickness, see __init__).
 
         Partial selective reduced integration: shear energy = alpha * full rule +
         (1 - alpha) * reduced rule; thick cells (alpha -> 1) keep the consistent full

@@ -1,6 +1,6 @@
 """Geometrically nonlinear variant of the pre-tensioned shell of :mod:`adapters.dolfinx_shell`.
 
-Same mesh, material, frame, supports (global and direction constraints), prestress, loads
+Same mesh, material or section, frame, supports (global and direction constraints), prestress, loads
 and output as :class:`~adapters.dolfinx_shell.ShellModel` (it is a subclass: ``weight``,
 ``area_load``, ``write``, ``node_dofs`` ... are inherited), but the membrane strain is the
 full Green–Lagrange strain of the mid-surface (total Lagrangian, reference = the
@@ -10,7 +10,8 @@ pre-tensioned shape, frame e1, e2, e3 of the reference)::
 
 (von Kármán type: bending, transverse shear and drilling strains stay linear; they are
 what a tension-dominated belt barely uses). The prestress is the 2nd Piola–Kirchhoff
-membrane force S = N0 e1 (x) e1 + t Q E, N0 = T / width, and it is in equilibrium with a
+membrane force S = N0 e1 (x) e1 + A E + B kappa, N0 = T / width (A, B of the section;
+A = t Q, B = 0 for a homogeneous material), and it is in equilibrium with a
 dead traction T (fixed direction +-e1, fixed magnitude) at the belt ends (take-up),
 exactly as in the linear model: the prestress's virtual work N0 dE_11 minus that dead end
 traction is  int N0 (grad u e1).(grad v e1) dA  for every u - the linear model's
@@ -18,16 +19,19 @@ geometric stiffness term, now exact for large rotations of the string. A flexibl
 pinned at one end and pulled by the dead T at its sliding other end therefore tends to the
 exact (elastic) catenary with horizontal tension H = T.
 
-Residual  R(u) = a(u, .) + int t [Q eps(u) . dEta + Q Eta(u) . eps(v) + Q Eta . dEta] dA - f
-with ``a`` the linear model's bilinear form (``ShellModel.a_ufl``, reused) and Eta the
-quadratic part of E; tangent by ``ufl.derivative``. Newton on the assembled PETSc
+Residual  R(u) = a(u, .) + int [A eps(u) . dEta + A Eta(u) . eps(v) + A Eta . dEta
+                               + B kappa(u) . dEta + B Eta(u) . kappa(v)] dA - f
+with ``a`` the linear model's bilinear form (``ShellModel.a_ufl``, reused), Eta the
+quadratic part of E and dEta its variation: the variation of the energy
+1/2 E.A.E + E.B.kappa + 1/2 kappa.D.kappa beyond the linear part. Tangent by
+``ufl.derivative``. Newton on the assembled PETSc
 objects, in the constraint basis of the linear model (T^T J T, constrained dofs
 eliminated), LU each iteration, with load stepping (dead loads scaled by lambda; a step
 that fails is halved). The first Newton iterate from u = 0 is the linear solution.
 
 API::
 
-    model = NonlinearShellModel(shell_mesh, mat, supports, tension=T, ...)  # as ShellModel
+    model = NonlinearShellModel(shell_mesh, mat_or_section, supports, tension=T, ...)  # as ShellModel
     sol = model.solve(nodal_forces, self_weight=True)   # -> ShellSolution (same fields)
     sol.timings["newton_iterations"], sol.timings["load_steps"]
     model.newton_log   # [(lambda, iterations, final residual norm), ...] of the last solve
@@ -47,7 +51,7 @@ from mpi4py import MPI
 from petsc4py import PETSc
 
 from . import dolfinx_compat as compat
-from .dolfinx_shell import ShellModel, ShellSolution
+from .dolfinx_shell import ShellModel, ShellSolution, _strains
 
 
 class NewtonError(RuntimeError):
@@ -63,9 +67,9 @@ class NonlinearShellModel(ShellModel):
         t0 = time.perf_counter()
         self.rtol, self.max_iter, self.n_steps, self.min_step = rtol, max_iter, n_steps, min_step
         self.w = fem.Function(self.V)
-        u = ufl.split(self.w)[0]
-        v = ufl.split(ufl.TestFunction(self.V))[0]
-        e1, e2, _ = self.frame
+        u, th = ufl.split(self.w)
+        v, ph = ufl.split(ufl.TestFunction(self.V))
+        e1, e2, e3 = self.frame
         g1, g2 = ufl.dot(ufl.grad(u), e1), ufl.dot(ufl.grad(u), e2)
         h1, h2 = ufl.dot(ufl.grad(v), e1), ufl.dot(ufl.grad(v), e2)
 
@@ -78,10 +82,12 @@ class NonlinearShellModel(ShellModel):
 
         eta = ufl.as_vector([0.5 * ufl.dot(g1, g1), 0.5 * ufl.dot(g2, g2), ufl.dot(g1, g2)])
         deta = ufl.as_vector([ufl.dot(g1, h1), ufl.dot(g2, h2), ufl.dot(g1, h2) + ufl.dot(g2, h1)])
-        Q, t = self.c_Q, self.c_t
+        A, B = self.c_A, self.c_B
+        kap_u, kap_v = _strains(u, th, e1, e2, e3)[1], _strains(v, ph, e1, e2, e3)[1]
         F = ufl.action(self.a_ufl, self.w) \
-            + t * (ufl.dot(ufl.dot(Q, eps(u)), deta) + ufl.dot(ufl.dot(Q, eta), eps(v))
-                   + ufl.dot(ufl.dot(Q, eta), deta)) * self.dx_full
+            + (ufl.dot(ufl.dot(A, eps(u)), deta) + ufl.dot(ufl.dot(A, eta), eps(v))
+               + ufl.dot(ufl.dot(A, eta), deta)
+               + ufl.dot(ufl.dot(B, kap_u), deta) + ufl.dot(ufl.dot(B, eta), kap_v)) * self.dx_full
         self.F = compat.form(F)
         self.J = compat.form(ufl.derivative(F, self.w, ufl.TrialFunction(self.V)))
         self.newton_log: list = []

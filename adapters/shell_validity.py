@@ -12,7 +12,7 @@ T_idler = H cosh(beta), T_mid = H, sag = (H / q) (cosh(beta) - 1).
 Series: sag / sag_lin - 1 = 7/12 beta^2 (T taken at the idlers) or 1/12 beta^2 (T taken
 at mid-span), beta ~ 4 s with the sag ratio s = sag/a. So the linearised model is within
 1 %: for sag ratios s <= 3.3 % if T is the belt tension at the idlers (take-up tension),
-and s <= 8.7 % if T is the mid-span tension (the catenary of belt-physics.md).
+and s <= 8.7 % if T is the mid-span tension (the catenary, docs/analytic-baselines.md).
 
 A third case is what a Lagrangian FE model with supports on material nodes and a dead
 take-up traction computes (``tension_at="dead_end"``): the belt length a between the

@@ -51,6 +51,7 @@ class Section:
     doc: str
     keys: dict[str, Key] = field(default_factory=dict)
     required: bool = True
+    moved: dict[str, str] = field(default_factory=dict)  # old key -> where it lives now
 
 
 def _check_value(path, name, key: Key, value):
@@ -95,6 +96,9 @@ def validate(path, data: dict, sections: dict[str, Section]) -> dict:
         if not isinstance(given, dict):
             raise CaseError(path, sname, given, "a table [" + sname + "]", "the wrong type")
         for k in given:
+            if k in sec.moved:
+                raise CaseError(path, f"{sname}.{k}", given[k], f"the key {sec.moved[k]} instead",
+                                f"a key that has moved to {sec.moved[k]}")
             if k not in sec.keys:
                 raise CaseError(path, f"{sname}.{k}", given[k], "keys " + ", ".join(sec.keys),
                                 "an unknown key")

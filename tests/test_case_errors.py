@@ -9,8 +9,8 @@ from conftest import ROOT
 QUICK = ROOT / "cases" / "beam_validation_quick" / "case.toml"
 
 
-def make_case(tmp_path, edit):
-    text = QUICK.read_text()
+def make_case(tmp_path, edit, base=QUICK):
+    text = base.read_text()
     new = edit(text)
     assert new != text, "the edit must change the case"
     d = tmp_path / "case"
@@ -86,3 +86,33 @@ def test_installed_command_works_from_anywhere(tmp_path):
                          capture_output=True, text=True, timeout=120)
     assert res.returncode == 0, res.stderr
     assert "OK" in res.stdout
+
+
+CONVEYOR = ROOT / "cases" / "three_idlers_quick" / "case.toml"
+
+
+@pytest.mark.parametrize("edit, needles", [
+    # an old case file: the stiffnesses moved into [belt_section]
+    (lambda t: t.replace("[belt]\n", "[belt]\nE_L = 9.5e9\n"), ["belt.E_L", "moved to belt_section.E_L"]),
+    (lambda t: t.replace('preset = "ST2500"', ""), ["belt_section.form", "give form or preset"]),
+    (lambda t: t.replace('preset = "ST2500"', 'preset = "ST2500"\nplies = 3'),
+     ["belt_section.plies", "form 'fabric'", "not of form 'steel_cord'"]),
+    (lambda t: t.replace('preset = "ST2500"', 'preset = "ST2500"\ncord_diameter = 0.02'),
+     ["belt_section.cord_diameter", "cords that overlap"]),
+    (lambda t: t.replace('preset = "ST2500"', 'form = "measured"\nmembrane_L = 2e8'),
+     ["belt_section.", "form 'measured' needs it"]),
+    (lambda t: t.replace("[belt]\n", "[belt]\nthickness = 0.03\n"), ["belt.thickness", "contradicts the belt section"]),
+    (lambda t: t.replace("spans = 2 ", "spans = 1 "), ["belt.spans", ">= 2"]),
+])
+def test_bad_conveyor_case_is_a_clear_error(tmp_path, cli, edit, needles):
+    d = make_case(tmp_path, edit, CONVEYOR)
+    res = cli("check", d)
+    assert_user_error(res, str(d / "case.toml"), *needles)
+
+
+def test_keys_documents_the_belt_section_with_units(cli):
+    res = cli("keys", "conveyor")
+    assert res.returncode == 0, res.stderr
+    out = res.stdout
+    for needle in ("[belt_section]", "bending_L", "in N m", "membrane_L", "in N/m", "cord_diameter", "preset"):
+        assert needle in out, needle

@@ -56,7 +56,7 @@ def test_wing_roll_symmetry(run):
 def test_result_files(run):
     out, s = run
     for f in ("bearing_loads.csv", "bearing_loads.txt", "deflection_longitudinal.csv", "deflection_longitudinal.png",
-              "section_midspan.png", "convergence.png", "belt.xdmf", "belt_traction.vtu", "particles.vtu"):
+              "section_midspan.png", "convergence.png", "nodal_forces.csv", "belt.xdmf", "belt_traction.vtu", "particles.vtu"):
         assert (out / f).stat().st_size > 0, f
     assert "Fr2a" in (out / "bearing_loads.txt").read_text()
     w = s["wall_time_s"]

@@ -3,7 +3,7 @@ self-weight only: global equilibrium and mirrored bearing loads.
 
 Both are exact properties of the discrete linear system (rigid translations lie in the
 kernel of K; the mesh and supports are mirror-symmetric about y = 0), so only LU
-round-off remains: 1e-8 relative (issue 4) is ~1e4 times the observed error.
+round-off remains: the bound of 1e-8 relative is ~1e4 times the observed error.
 """
 import numpy as np
 import pytest

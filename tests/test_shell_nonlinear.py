@@ -1,6 +1,6 @@
 """Geometrically nonlinear shell (adapters.shell_nonlinear) against the linear model and
 the exact catenary of a strip under a dead end tension; validity range of the
-linearisation (issue 4, item 4).
+linearisation.
 
 Flexible strip: L = 1 m, b = 0.1 m, steel-like E = 2e11 Pa, t = 0.5 mm, nu = 0, quad9 of
 0.05 m; T = 10 kN. EA = E t b = 1e7 N (EA/T = 1000), EI = E t^3 b / 12 = 0.21 N m^2:

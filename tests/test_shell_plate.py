@@ -1,7 +1,7 @@
 """Simply supported (hard) square plate under uniform load vs the Navier series.
 
 Reference: Kirchhoff Navier series + the Mindlin shear term M_K/(kappa G h) (Marcus
-moment series), belt-physics.md. Tolerance 1 % (issue 4); a/h = 1000 proves the
+moment series), docs/analytic-baselines.md. Tolerance 1 %; a/h = 1000 proves the
 element does not shear-lock (a locking element is off by tens of percent there).
 Meshes: quad9 8x8 (observed error ~1e-4), triangle6 20x20 (observed -0.5 % at
 a/h = 1000, converging like h^2: the PSRI share of the full rule stiffens coarse meshes).

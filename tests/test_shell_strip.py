@@ -1,9 +1,10 @@
-"""Tensioned strip (belt span) against the tensioned-beam closed forms of belt-physics.md.
+"""Tensioned strip (belt span) against the tensioned-beam closed forms of
+docs/analytic-baselines.md.
 
 A strip L = 1 m long, b = 0.1 m wide, uniform line load q = 1000 N/m (self-weight),
 tension T (prestress T/b along x), nu = 0 (so the strip bends cylindrically like a beam
 with EI = E t^3 b / 12). Transverse shear flexibility adds EI/(kappa G A L^2) ~ 1e-5
-relative: negligible against the 1 % tolerance, which is the issue's requirement and
+relative: negligible against the 1 % tolerance of the shell tests, which is also
 well above the discretisation error of 20 quadratic elements per span (~1e-4).
 """
 import math
@@ -45,7 +46,7 @@ def strip_deflection(EI, T, clamp, cell_type):
 
 
 def test_reference_numbers():
-    # belt-physics.md: 11.5135 / 7.5669 mm and 8.6284 / 2.3152 mm
+    # docs/analytic-baselines.md: 11.5135 / 7.5669 mm and 8.6284 / 2.3152 mm
     assert pinned(1000, 1, 1e4, 100) == pytest.approx(11.5135e-3, rel=1e-5)
     assert clamped(1000, 1, 1e4, 100) == pytest.approx(7.5669e-3, rel=1e-5)
     assert pinned(1000, 1, 5e3, 1000) == pytest.approx(8.6284e-3, rel=1e-5)

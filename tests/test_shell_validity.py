@@ -5,7 +5,7 @@ from adapters.shell_validity import catenary_sag, linearisation_error, sag_ratio
 
 
 def test_catenary_vs_parabola_seed_scene():
-    # belt-physics.md: q = 1255.7 N/m, a = 1 m, T >= 5 kN: catenary within 0.15 % of the parabola
+    # docs/analytic-baselines.md: q = 1255.7 N/m, a = 1 m, T >= 5 kN: catenary within 0.15 % of the parabola
     q = 1255.7
     for T, h_ref in [(5e3, 31.39e-3), (10e3, 15.70e-3), (25e3, 6.28e-3)]:
         h = catenary_sag(q, 1.0, T, "mid")

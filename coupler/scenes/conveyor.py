@@ -22,9 +22,10 @@ from pathlib import Path
 import numpy as np
 
 from adapters import registry
-from adapters.interfaces import DemMaterial, DemScene, Plane, ShellMaterial, Support, rayleigh_time
-from meshes.belt_geometry import belt_mesh, bending_length, radial_direction
+from adapters.interfaces import DemMaterial, DemScene, Plane, Support, rayleigh_time
+from meshes.belt_geometry import belt_mesh, radial_direction
 
+from .. import belt_section
 from ..bearing_loads import bearing_loads
 from ..coupling.fixed_point import FixedPointLoop
 from ..errors import CaseError
@@ -70,10 +71,9 @@ def dem_scene(case, n_particles) -> DemScene:
                     native_commands=list(d["extra_commands"]))
 
 
-def belt_section(case):
-    b = case["belt"]
-    return ShellMaterial(E_L=b["E_L"], E_T=b["E_T"], G_LT=b["G_LT"], G_13=b["G_13"], G_23=b["G_23"],
-                         nu_LT=b["nu_LT"], thickness=b["thickness"], mass_per_area=b["mass_per_area"])
+def section(case):
+    """The belt's section (membrane, bending, shear stiffness) from [belt_section]."""
+    return belt_section.section_from_case(case["belt_section"], case["belt"], case.get("_path", "<case>"))
 
 
 def supports(case, bm) -> list:
@@ -114,15 +114,15 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False) -> None:
         bm = belt_mesh(b["width"], a, b["spans"], b["troughing_angle_deg"], b["centre_roll"], gap=b["roll_gap"],
                        h=b["element_size"], layer=b["idler_layer"], cell_type=b["cell_type"])
         mesh = bm.mesh
-    section = belt_section(case)
+    sec = section(case)
     with timers.phase("fe"):
-        model = registry.make_structure("dolfinx_shell", mesh, section, supports(case, bm),
+        model = registry.make_structure("dolfinx_shell", mesh, sec, supports(case, bm),
                                         tension=b["tension"], axis=(1, 0, 0), width=b["width"])
         belt_only = model.solve(np.zeros_like(mesh.nodes), self_weight=True)
     summary["fe"] = {"dofs": model.n_dofs, "cells": mesh.n_cells, "timings_s": model.timings,
-                     "bending_length_m": bending_length(b["E_L"], b["thickness"], b["tension"], b["width"],
-                                                        b["nu_LT"], b["E_T"]),
+                     "bending_length_m": sec.bending_length(b["tension"], b["width"]),
                      "belt_weight_N": float(-model.weight[2])}
+    summary["belt_section"] = belt_section.describe(sec, b["tension"], b["width"])
     mid_station = bm.n_spans // 2
 
     def observe(sol):
@@ -188,13 +188,9 @@ BELT = Section("Belt and idlers: a periodic cell of `spans` spans between three-
     "troughing_angle_deg": Key(float, "troughing angle lambda", unit="degree", min=0.0, max=60.0),
     "centre_roll": Key(float, "centre roll length l_M (wing rolls the same length)", unit="m", gt=0.0),
     "roll_gap": Key(float, "gap between centre and wing roll", unit="m", default=0.01, min=0.0),
-    "thickness": Key(float, "belt thickness", unit="m", gt=0.0, max=0.1),
-    "E_L": Key(float, "longitudinal Young's modulus (membrane stiffness / thickness)", unit="Pa", gt=0.0),
-    "E_T": Key(float, "transverse Young's modulus", unit="Pa", gt=0.0),
-    "G_LT": Key(float, "in-plane shear modulus", unit="Pa", gt=0.0),
-    "G_13": Key(float, "transverse shear modulus, longitudinal", unit="Pa", gt=0.0),
-    "G_23": Key(float, "transverse shear modulus, transverse", unit="Pa", gt=0.0),
-    "nu_LT": Key(float, "major Poisson's ratio", min=0.0, max=0.49),
+    "thickness": Key(float, "belt thickness (the DEM wall sits at +thickness/2); for a steel_cord or fabric "
+                     "[belt_section] it follows from the construction and may be left out", unit="m",
+                     default=None, gt=0.0, max=0.1),
     "mass_per_area": Key(float, "belt mass per area (self-weight)", unit="kg/m^2", gt=0.0, max=200.0),
     "tension": Key(float, "belt pre-tension T (take-up force)", unit="N", gt=0.0),
     "speed": Key(float, "belt speed (surface velocity of the DEM wall)", unit="m/s", min=0.0, max=10.0),
@@ -204,7 +200,8 @@ BELT = Section("Belt and idlers: a periodic cell of `spans` spans between three-
     "roll_support": Key(str, "belt on a roll: 'radial' (roll pushes along its radius only, belt free "
                         "along the roll axis) or 'fixed' (held along the axis too)", default="radial",
                         choices=("radial", "fixed")),
-})
+}, moved={k: f"belt_section.{k} (with belt_section.form = 'homogeneous')"
+          for k in ("E_L", "E_T", "G_LT", "G_13", "G_23", "nu_LT")})
 
 BULK = Section("The bulk material: monodisperse spheres filling the load cross-section.", {
     "radius": Key(float, "particle radius", unit="m", gt=0.0, max=0.2),
@@ -230,6 +227,9 @@ CONVEYOR_DEM = Section(DEM.doc, {
 def check(path, c):
     """Rules that tie this scene's keys together (the schema checks keys one at a time)."""
     b, m = c["belt"], c["bulk"]
+    belt_section.check(path, c["belt_section"], b)
+    if b["thickness"] is None:  # a construction gives it
+        b["thickness"] = belt_section.section_from_case(c["belt_section"], b, path).thickness
     if b["element_size"] > min(b["pitch"], b["width"]) / 4:
         raise CaseError(path, "belt.element_size", b["element_size"],
                         f"at most a quarter of pitch and width ({min(b['pitch'], b['width']) / 4:g} m)",
@@ -246,7 +246,8 @@ def check(path, c):
 
 
 PLUGIN = Scene(kind="conveyor", doc="a troughed belt over three-roll idler stations, periodic cell",
-               sections={"belt": BELT, "bulk": BULK, "dem": CONVEYOR_DEM, "transfer": TRANSFER,
+               sections={"belt": BELT, "belt_section": belt_section.SECTION, "bulk": BULK, "dem": CONVEYOR_DEM,
+                         "transfer": TRANSFER,
                          "coupling": COUPLING, "output": OUTPUT},
                run=lambda case, out, summary, quiet=False: run(case, out, summary, quiet), check=check,
                particles=lambda case: case["bulk"])

@@ -98,6 +98,12 @@ def report(case, out, summary, bm, model, res, belt_only, parts):
             name + "," + ",".join(f"{rows[k][i]:.2f}" for k in TABLE1_KEYS)
             for i, name in enumerate(["simulation", "krause_hettler_reconstruction", "table1_krause_hettler",
                                       "table1_fem_dem"])) + "\n")
+    # The bulk's load on the belt nodes (last window, as the FE model got it): for FE-only
+    # studies of the same load, in this tool (benchmarks/section_sensitivity.py) or another.
+    F = res.nodal_forces
+    write_csv(out / "nodal_forces.csv", {"x": mesh.nodes[:, 0], "y": mesh.nodes[:, 1], "z": mesh.nodes[:, 2],
+                                         "Fx": F[:, 0], "Fy": F[:, 1], "Fz": F[:, 2]},
+              {"x": "m", "y": "m", "z": "m", "Fx": "N", "Fy": "N", "Fz": "N"})
     # Longitudinal profile on the centre line and transverse sections at the mid-spans.
     x = mesh.nodes
     cl = np.flatnonzero(np.abs(x[:, 1]) < 1e-9)

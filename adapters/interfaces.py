@@ -252,6 +252,7 @@ class FacetForces:
     window: float  # s
     std_mean: np.ndarray | None = None  # (F, 3) sample std of each facet force / sqrt(n), N
     halves: np.ndarray | None = None  # (2, F, 3) means over the first and the second half of the samples
+    half_samples: tuple = (0, 0)  # samples in each half (they differ by one for an odd count)
 
 
 @dataclass
@@ -305,6 +306,11 @@ class DemEngine(Protocol):
 
 
 ProgressCallback = Callable[[dict], None]
+
+
+# dt / Rayleigh time above which a Hertzian DEM run is not trusted (the usual rule of thumb
+# for granular DEM): the coupler refuses it before any engine starts; defined here once.
+RAYLEIGH_LIMIT = 0.2
 
 
 def rayleigh_time(radius: float, density: float, youngs: float, poisson: float) -> float:

@@ -164,7 +164,7 @@ class LiggghtsDEM:
         n_first = (m + 1) // 2
         halves = np.stack([half[0] / n_first, half[1] / (m - n_first)]) if m >= 2 else None
         return FacetForces(mean, totals.std(axis=0), totals, m, n * self.scene.timestep,
-                           std_mean=np.sqrt(var / m), halves=halves)
+                           std_mean=np.sqrt(var / m), halves=halves, half_samples=(n_first, m - n_first))
 
     def average_contacts(self, seconds: float, interval: float, label="contacts") -> ContactSamples:
         """Every particle-belt contact, sampled every `interval` over a window of `seconds`.

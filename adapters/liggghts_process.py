@@ -296,7 +296,7 @@ def _version_of(exe: str) -> str | None:
     try:
         with tempfile.TemporaryDirectory(prefix="liggghts-version-") as tmp:  # in case it writes files
             out = subprocess.run([exe, "-echo", "none", "-log", "none", "-nocite"], input="\n",
-                                 capture_output=True, text=True, errors="replace", timeout=5,
+                                 capture_output=True, text=True, errors="replace", timeout=20,
                                  cwd=tmp, env=_clean_env()).stdout
     except (OSError, subprocess.SubprocessError):
         return None

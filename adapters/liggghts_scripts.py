@@ -7,7 +7,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from .interfaces import DemMaterial, DemScene, rayleigh_time  # noqa: F401  (rayleigh_time re-exported)
+from .interfaces import RAYLEIGH_LIMIT, DemMaterial, DemScene, rayleigh_time  # noqa: F401  (rayleigh_time re-exported)
+
+# Most steps between two thermo lines: the coupler's watchdog (dem.silence_timeout) treats a
+# silent LIGGGHTS as hung, so even a large run must print now and then.
+THERMO_MAX = 1000
 
 
 def contact_model(m: DemMaterial) -> str:
@@ -60,7 +64,7 @@ def header(scene: DemScene) -> list[str]:
         lines.append(f"fix skirt{i} all wall/gran {contact_model(m)} primitive type 2 {_PLANE[pl.axis]} {pl.position:.9g}")
     lines += [
         "fix integr all nve/sphere",
-        "fix ts all check/timestep/gran 1000 0.2 0.2",
+        f"fix ts all check/timestep/gran 1000 {RAYLEIGH_LIMIT:g} {RAYLEIGH_LIMIT:g}",
         "compute rke all erotate/sphere",
         # Lost particles mean a broken scene (a closed container loses none): let LIGGGHTS stop.
         "thermo_style custom step atoms ke c_rke",
@@ -97,13 +101,13 @@ def pour(scene: DemScene) -> list[str]:
 
 
 def run(steps: int, thermo_every: int) -> list[str]:
-    return [f"thermo {max(1, thermo_every)}", f"run {int(steps)}"]
+    return [f"thermo {min(THERMO_MAX, max(1, thermo_every))}", f"run {int(steps)}"]
 
 
 def sample(pattern: str, every: int, steps: int) -> list[str]:
     """Dump per-triangle forces every `every` steps during a run of `steps` steps."""
     return [f"dump fdump all mesh/vtk {every} {pattern} id area f belt",
-            f"run {int(steps)}",
+            *run(steps, steps // 20),
             "undump fdump"]
 
 
@@ -143,7 +147,7 @@ def contact_sample(pattern: str, every: int, steps: int) -> list[str]:
             f"reset_timestep ${{{c}_step}}",
             f"dump {c}dump all local {every} {pattern} {cols}",
             f'dump_modify {c}dump format "{fmt}"',
-            f"run {int(steps)}",
+            *run(steps, steps // 20),
             f"undump {c}dump",
             f"uncompute {c}",
             f"variable {c}_now delete",

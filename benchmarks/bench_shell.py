@@ -9,7 +9,8 @@ import time
 
 import numpy as np
 
-from adapters.dolfinx_shell import ShellMaterial, ShellModel, Support
+from adapters import registry
+from adapters.interfaces import ShellMaterial, Support
 from meshes.belt_geometry import belt_mesh, radial_direction
 
 
@@ -27,7 +28,7 @@ def main(h=0.042, radial=1.0):
         sup = [Support(r.nodes, (1, 2)) for r in bm.rolls]
     sup += [Support(bm.roll(0, 2).nodes[:1], (0,))]
     print("roll support:", "radial (u . n = 0)" if radial else "fixed (u_y = u_z = 0)")
-    model = ShellModel(bm.mesh, mat, sup, tension=10e3)
+    model = registry.make_structure("dolfinx_shell", bm.mesh, mat, sup, tension=10e3)
     tm = model.timings
     print(f"nodes {len(bm.mesh.nodes)}, cells {bm.mesh.n_cells}, dofs {model.n_dofs}, solver {model.solver_name}")
     print(f"gmsh mesh {t_mesh:.2f} s, dolfinx mesh+space {tm['mesh']:.2f} s, form compile {tm['compile']:.2f} s")

@@ -53,7 +53,8 @@ def main(results: Path):
     bm = belt_mesh(b["width"], b["pitch"], b["spans"], b["troughing_angle_deg"], b["centre_roll"],
                    gap=b["roll_gap"], h=b["element_size"], layer=b["idler_layer"], cell_type=b["cell_type"])
     mesh = bm.mesh
-    if rows.shape[0] != len(mesh.nodes) or np.abs(rows[:, :3] - mesh.nodes).max() > 1e-9:
+    # the CSV holds 9 significant digits: compare to that
+    if rows.shape[0] != len(mesh.nodes) or np.abs(rows[:, :3] - mesh.nodes).max() > 1e-8 * np.ptp(mesh.nodes):
         raise SystemExit(f"{results}/nodal_forces.csv does not belong to this case's belt mesh")
     F = rows[:, 3:6]
     base = conveyor.section(case)

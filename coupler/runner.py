@@ -63,6 +63,8 @@ def run_case(case_dir: Path, out: Path | None = None, quiet: bool = False) -> di
         summary["status"] = "failed"
         summary["error"] = str(exc)
         write_summary(out, summary)
+        if not isinstance(exc, CaseError):  # a run stopped: say where its files are
+            exc.args = (f"{exc} (case {case['_path']}; everything written so far is in {out})",)
         raise
     except Exception as exc:  # a bug: keep the results and the traceback for the report
         summary["status"] = "crashed"

@@ -98,7 +98,7 @@ def validate(path, data: dict, sections: dict[str, Section]) -> dict:
         for k in given:
             if k in sec.moved:
                 raise CaseError(path, f"{sname}.{k}", given[k], f"the key {sec.moved[k]} instead",
-                                f"a key that has moved to {sec.moved[k]}")
+                                f"moved: it is now {sec.moved[k]}")
             if k not in sec.keys:
                 raise CaseError(path, f"{sname}.{k}", given[k], "keys " + ", ".join(sec.keys),
                                 "an unknown key")

@@ -5,11 +5,9 @@ A scene adds its own sections (its geometry, its bulk material) in its plug-in
 """
 from __future__ import annotations
 
-from .schema import Key, Section
+from adapters.interfaces import RAYLEIGH_LIMIT
 
-# dt / Rayleigh time above which a Hertzian DEM run is not trusted (the usual rule of thumb
-# for granular DEM); refused before any engine starts. Defined here once.
-RAYLEIGH_LIMIT = 0.2
+from .schema import Key, Section
 
 
 def case_section(kinds) -> Section:

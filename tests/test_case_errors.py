@@ -93,7 +93,7 @@ CONVEYOR = ROOT / "cases" / "three_idlers_quick" / "case.toml"
 
 @pytest.mark.parametrize("edit, needles", [
     # an old case file: the stiffnesses moved into [belt_section]
-    (lambda t: t.replace("[belt]\n", "[belt]\nE_L = 9.5e9\n"), ["belt.E_L", "moved to belt_section.E_L"]),
+    (lambda t: t.replace("[belt]\n", "[belt]\nE_L = 9.5e9\n"), ["belt.E_L", "it is now belt_section.E_L"]),
     (lambda t: t.replace('preset = "ST2500"', ""), ["belt_section.form", "give form or preset"]),
     (lambda t: t.replace('preset = "ST2500"', 'preset = "ST2500"\nplies = 3'),
      ["belt_section.plies", "form 'fabric'", "not of form 'steel_cord'"]),

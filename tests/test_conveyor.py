@@ -19,7 +19,7 @@ def test_two_way_iteration_converged(run):
     _, s = run
     assert s["status"] == "done" and s["mode"] == "two-way"
     h = s["history"]
-    assert s["converged"] and s["ended_by"] == "converged" and len(h) >= 2
+    assert s["converged"] and len(h) >= 2
     # The criteria ended the run, not the iteration limit: the true residuals (unrelaxed FE
     # answer against the wall's shape; change of the nodal-force field) are below their
     # bounds, and a bound exceeds the case's 3 % only where it is 2 x the measured noise.
@@ -31,6 +31,9 @@ def test_two_way_iteration_converged(run):
         else:
             assert last["bounds"][name] == 0.03
     assert h[0]["residual_load"] is None and h[0]["residual_displacement"] == pytest.approx(1.0)
+    # the verdict says whether the noise, not the tolerance, held a criterion
+    by_noise = "noise" in (last["bounds"]["displacement_by"], last["bounds"]["load_by"])
+    assert s["ended_by"] == ("converged_within_noise" if by_noise else "converged")
     assert all(x["lost_fraction"] <= 0.001 for x in h)
 
 

@@ -80,7 +80,7 @@ def test_half_window_noise_of_independent_halves():
     F = np.full((n, 3), 10.0)
     h = F + s * rng.standard_normal((2, n, 3))
     u = np.zeros((n, 3)); u[:, 2] = -1.0
-    _, nf = convergence.half_window_noise(h, [u, u], F, u)
+    nf = convergence.half_window_noise(h, [u, u], F, u).load
     assert nf == pytest.approx(s * np.sqrt(3 * n) / np.linalg.norm(F), rel=0.02)  # 3n samples: ~0.5 % scatter
 
 
@@ -93,3 +93,23 @@ def test_nested_timers_are_exclusive():
     r = t.report()
     assert r["dem"] >= 0.05 and 0.02 <= r["transfer"] < 0.05
     assert r["other"] >= -1e-6
+
+
+def test_half_window_noise_with_unequal_halves_and_a_noisy_wall():
+    # halves of 3 and 2 samples: std(full) = |d| sqrt(6)/5, not |d|/2; a wall that took the last
+    # answer whole (factor 1) is as noisy as the answer: the residual's noise is sqrt(2) larger
+    F = np.ones((1, 3))
+    u = np.array([[0.0, 0.0, -1.0]])
+    d = np.array([[0.0, 0.0, 0.1]])
+    n = convergence.half_window_noise([F, F], [u + d, u], F, u, half_samples=(3, 2), last_factor=0.0)
+    assert n.displacement == pytest.approx(0.1 * np.sqrt(6) / 5)
+    n1 = convergence.half_window_noise([F, F], [u + d, u], F, u, half_samples=(3, 2), last_factor=1.0)
+    assert n1.displacement == pytest.approx(np.sqrt(2) * n.displacement)
+
+
+def test_aitken_keeps_its_factor_when_the_residual_change_is_noise():
+    acc = relaxation.AitkenRelaxation(0.5)
+    u = np.zeros(3)
+    acc.update(u, np.array([1.0, 0, 0]), noise=0.1)
+    _, w = acc.update(u, np.array([1.05, 0, 0]), noise=0.1)  # change 0.05 < 2 sqrt(2) x 0.1
+    assert w == 0.5 and acc.held == 1 and acc.clipped == 0

@@ -165,8 +165,6 @@ def test_one_way_mode_is_one_iteration_without_convergence_verdict():
 def test_noise_bounds_the_criteria_and_is_estimated_from_half_windows():
     # 2 % noise per half window (of the largest force): the load field changes by about that
     # between windows; a 1e-6 tolerance cannot be met, the bound becomes 2 x the noise.
-    # (Aitken is not used here: on noisy residuals its factor collapses to W_MIN and the
-    # deterministic error then decays by only 0.5 % per iteration on this map.)
     c = np.linspace(-0.5, 0.5, N) * K  # a milder map: the residual bounds the error by 1/(1 - 0.5)
     res, _ = run_loop(ShapeDependentDem(F0, c, noise=0.02, seed=7), K, relaxation="constant",
                       max_iterations=60)
@@ -177,12 +175,21 @@ def test_noise_bounds_the_criteria_and_is_estimated_from_half_windows():
     F = np.abs(F0)
     expect = 0.02 * F.max() * np.sqrt(3 * N) / np.linalg.norm(F)
     assert 0.5 * expect < h["noise_load"] < 2.0 * expect
-    assert res.converged  # within noise, and said so by the bounds
+    assert res.converged and res.ended_by == "converged_within_noise"  # and said so
     # |u_wall - u*| <= |u_fe - u_wall| / (1 - max|g|) = 2 x the residual bound; u_fe adds its own
     # noise (about the noise estimate) on top
     u_star = F0 / (K - c)
     err = np.abs(res.solution.u[:, 2] - u_star).max() / np.abs(u_star).max()
     assert err < 2 * h["bounds"]["displacement"] + 2 * h["noise_displacement"]
+
+
+def test_aitken_does_not_stall_on_noisy_residuals():
+    # Without the noise hold, noisy residual differences drive Aitken's factor to W_MIN = 0.05
+    # and the deterministic error then decays by 0.5 % per iteration on this map (stall).
+    res, _ = run_loop(ShapeDependentDem(F0, C, noise=0.02, seed=7), K, relaxation="aitken", max_iterations=30)
+    assert res.converged and res.ended_by == "converged_within_noise"
+    assert res.accelerator["held_within_noise"] > 0
+    assert min(h["relaxation_factor"] for h in res.history if h["relaxation_factor"]) > 0.05
 
 
 def test_jumps_are_staged_into_several_swaps():

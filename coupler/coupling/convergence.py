@@ -62,17 +62,38 @@ def residuals(u_fe, u_wall, f_new, f_old, noise_u=None, noise_f=None) -> Residua
     return Residuals(displacement_residual(u_fe, u_wall), load_change(f_new, f_old), noise_u, noise_f)
 
 
-def half_window_noise(f_halves, u_halves, f_mean, u_fe) -> tuple[float, float]:
-    """Sampling noise of the two residuals from the two half-window answers.
+def half_window_noise(f_halves, u_halves, f_mean, u_fe, half_samples=None, last_factor=1.0):
+    """Sampling noise of the two residuals from the FE answers to the two half-window loads.
 
-    A half-window mean has twice the variance of the full window's, so the half
-    difference d has var(d) = 4 var(full). Displacement: std of u_fe = |d_u| / 2 (max over
-    nodes, relative to max |u_fe|). Load: the change between two independent full windows
-    has var = 2 var(full) = var(d) / 2, so its expected L2 size is ||d_F|| / sqrt(2)
-    (relative to ||F||). The halves are long against the load's correlation time, so this
-    holds for correlated samples too, as far as the halves are independent."""
+    With n1 and n2 samples in the halves (m = n1 + n2) and per-sample variance s^2, the
+    half difference d has var(d) = s^2 (1/n1 + 1/n2) and the full window's mean
+    var = s^2 / m, so std(full) = |d| sqrt(n1 n2) / m (= |d| / 2 for equal halves).
+
+    * load: the change between two independent full windows has std sqrt(2) std(full);
+      its L2 size relative to ||F|| is returned.
+    * displacement: the residual u_fe - u_wall carries the noise of u_fe and that of the
+      wall, which is a relaxed average of earlier answers: var(u_wall) = w/(2 - w) var(u_fe)
+      for a constant factor w (w = the last update's factor), so the residual's noise is
+      std(u_fe) sqrt(2/(2 - w)). Returned: its largest nodal value (one realisation, the
+      max over nodes, as the residual is), relative to max |u_fe|.
+
+    The halves are long against the load's correlation time, so correlated samples are
+    covered as far as the two halves are independent; a load still drifting inflates
+    the estimate (steady state is not tested here)."""
+    n1, n2 = half_samples if half_samples and all(half_samples) else (1, 1)
+    c = np.sqrt(n1 * n2) / (n1 + n2)
     u_fe = np.asarray(u_fe, float)
-    du = np.linalg.norm(np.asarray(u_halves[0]) - np.asarray(u_halves[1]), axis=1).max(initial=0.0)
+    d_u = np.asarray(u_halves[0]) - np.asarray(u_halves[1])
+    du = np.linalg.norm(d_u, axis=1).max(initial=0.0)
     scale_u = max(float(np.linalg.norm(u_fe, axis=1).max(initial=0.0)), 1e-300)
+    wall = np.sqrt(2.0 / (2.0 - min(max(last_factor, 0.0), 1.0)))
     dF = float(np.linalg.norm(np.asarray(f_halves[0]) - np.asarray(f_halves[1])))
-    return float(du) / 2.0 / scale_u, dF / np.sqrt(2.0) / max(float(np.linalg.norm(f_mean)), 1e-300)
+    return Noise(float(du) * c * wall / scale_u, dF * c * np.sqrt(2.0) / max(float(np.linalg.norm(f_mean)), 1e-300),
+                 float(np.linalg.norm(d_u)) * c * wall)
+
+
+@dataclass
+class Noise:
+    displacement: float  # largest nodal noise of the displacement residual / max |u_fe|
+    load: float  # expected relative L2 change of the nodal forces between two windows
+    residual_l2: float  # L2 size of the displacement residual's noise, m (for the accelerator)

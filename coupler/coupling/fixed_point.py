@@ -30,14 +30,14 @@ HISTORY_KEYS = {
     "residual_displacement": "max over nodes |u_fe - u_wall| / max |u_fe|: the unrelaxed FE answer "
                              "against the shape the DEM wall had during this iteration's window",
     "residual_load": "||F_k - F_k-1|| / ||F_k|| of the nodal-force field (relative L2); None in iteration 1",
-    "noise_displacement": "std of residual_displacement from DEM sampling noise (from the FE answers to the "
-                          "two half-window loads); None when the window has fewer than 2 samples",
+    "noise_displacement": "largest nodal sampling noise of residual_displacement (one realisation, from the FE "
+                          "answers to the two half-window loads; wall noise included); None below 2 samples",
     "noise_load": "expected residual_load between two windows from sampling noise alone (half windows)",
     "bounds": "what each residual was held to: its tolerance, or 2 x its noise where that is larger "
               "(a tolerance inside the noise cannot be met by iterating), and which of the two it was",
     "criteria_passed": "which criteria passed: {displacement: bool, load: bool}",
-    "relaxation_factor": "factor of the shape update made after this iteration (1 in iteration 1, "
-                         "None when the loop ended here)",
+    "relaxation_factor": "factor of the shape update made after this iteration (1 after iteration 1: the "
+                         "FE answer is taken whole); None when the loop ended here",
     "total_force_N": "time-averaged total force of the particles on the wall (x, y, z)",
     "total_force_std_N": "standard deviation of the total force over the window's samples",
     "samples": "force samples in the window",
@@ -71,11 +71,12 @@ class LoopSettings:
     surface_velocity: tuple | None = None  # m/s of the wall surface (belt speed)
     lost_fraction_limit: float | None = None  # stop above it; None = no guard
     label: str = ""  # progress prefix (e.g. the element type)
+    extra_window: float = 0.0  # s of DEM per iteration outside the loop's window (contact sampling)
 
     def work(self) -> float:
         """Simulated DEM time the loop plans for (one swap per update), s."""
         n = 1 if self.mode == "one-way" else self.max_iterations
-        return n * self.average_time + (n - 1) * (self.relax_time + self.swap_relax_time)
+        return n * (self.average_time + self.extra_window) + (n - 1) * (self.relax_time + self.swap_relax_time)
 
 
 class CoupledProblem(Protocol):
@@ -95,13 +96,14 @@ class CoupledProblem(Protocol):
 class LoopResult:
     history: list
     converged: bool | None  # None in one-way mode
-    ended_by: str  # 'converged', 'max_iterations', 'one-way'
+    ended_by: str  # 'converged', 'converged_within_noise', 'max_iterations', 'one-way'
     solution: object  # the last StructureSolution
     nodal_forces: np.ndarray
     facet_forces: object  # the last FacetForces
     facets: object  # the wall the last window ran on
     u_wall: np.ndarray
     accelerator: dict = field(default_factory=dict)
+    warnings: list = field(default_factory=list)
 
 
 class FixedPointLoop:
@@ -119,6 +121,7 @@ class FixedPointLoop:
         iters = 1 if s.mode == "one-way" else s.max_iterations
         u_wall = np.zeros_like(np.asarray(self.problem.nodes, float))
         f_old, history = None, []
+        last_factor = 0.0  # the rigid wall of iteration 1 carries no noise
         for it in range(1, iters + 1):
             prog.context = f"{s.label}iteration {it}/{iters} "
             prog.begin("average", s.average_time)
@@ -129,8 +132,9 @@ class FixedPointLoop:
                 fn = self.problem.nodal_forces(ff, facets)
             with tm.phase("fe"):
                 sol = self.structure.solve(fn, self_weight=s.self_weight)
-            noise = self._noise(ff, facets, fn, sol)
-            res = convergence.residuals(sol.u, u_wall, fn, f_old, *noise)
+            noise = self._noise(ff, facets, fn, sol, last_factor)
+            res = convergence.residuals(sol.u, u_wall, fn, f_old, noise and noise.displacement,
+                                        noise and noise.load)
             passed = res.passed(s.tolerance_displacement, s.tolerance_load)
             entry = {"iteration": it, "residual_displacement": res.displacement, "residual_load": res.load,
                      "noise_displacement": res.noise_displacement, "noise_load": res.noise_load,
@@ -150,8 +154,9 @@ class FixedPointLoop:
             last = it == iters
             if not (done or last):
                 with tm.phase("fe"):  # the accelerator is part of the structure side's update
-                    u_next, w = (sol.u.copy(), 1.0) if it == 1 else self.accelerator.update(u_wall, sol.u)
-                entry["relaxation_factor"] = w
+                    u_next, w = (sol.u.copy(), 1.0) if it == 1 else self.accelerator.update(
+                        u_wall, sol.u, noise and noise.residual_l2)
+                entry["relaxation_factor"] = last_factor = w
             if self.on_iteration:
                 self.on_iteration(history)
             self._guard(entry)
@@ -164,21 +169,33 @@ class FixedPointLoop:
             prog.end()
             u_wall = u_next
         ended = "one-way" if s.mode == "one-way" else ("converged" if done else "max_iterations")
+        warnings = []
+        if done and "noise" in (entry["bounds"]["displacement_by"], entry["bounds"]["load_by"]):
+            # Steady within the DEM's noise: say so, and how far that is from the tolerance.
+            ended = "converged_within_noise"
+            for name in ("displacement", "load"):
+                tol = s.tolerance_displacement if name == "displacement" else s.tolerance_load
+                if entry["bounds"][f"{name}_by"] == "noise" and entry["bounds"][name] > 2 * tol:
+                    warnings.append(f"the {name} criterion was held to 2 x its sampling noise, "
+                                    f"{100 * entry['bounds'][name]:.1f} %, not to its tolerance {100 * tol:g} %: "
+                                    "the DEM window is too short to resolve that tolerance (lengthen "
+                                    "dem.average_time to test it)")
         return LoopResult(history, None if s.mode == "one-way" else bool(done), ended, sol, fn, ff, facets,
                           u_wall, {"kind": self.accelerator.kind, "final_factor": self.accelerator.factor,
-                                   "clipped": self.accelerator.clipped})
+                                   "clipped": self.accelerator.clipped, "held_within_noise": self.accelerator.held},
+                          warnings)
 
-    def _noise(self, ff, facets, fn, sol):
+    def _noise(self, ff, facets, fn, sol, last_factor):
         """Sampling noise of both residuals from the two half-window loads (two more
         solves with the factorised structure: cheap against a DEM window)."""
         halves = getattr(ff, "halves", None)
         if halves is None:
-            return None, None
+            return None
         with self.timers.phase("transfer"):
             f_h = [self.problem.linear_nodal_forces(h, facets) for h in halves]
         with self.timers.phase("fe"):
             u_h = [self.structure.solve(f, self_weight=self.s.self_weight).u for f in f_h]
-        return convergence.half_window_noise(f_h, u_h, fn, sol.u)
+        return convergence.half_window_noise(f_h, u_h, fn, sol.u, getattr(ff, "half_samples", None), last_factor)
 
     def _move_wall(self, u_from, u_to, it):
         """The new shape, in swaps of at most max_jump radii (a jump launches particles)."""

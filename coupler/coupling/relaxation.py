@@ -1,11 +1,15 @@
 """Convergence accelerators: the displacement update between coupling iterations,
-u_next = u + w (u_fe - u), behind one interface ``update(u, u_fe) -> (u_next, w)``
+u_next = u + w (u_fe - u), behind one interface ``update(u, u_fe, noise=None) -> (u_next, w)``
 (room for IQN-ILS: it would keep past residuals the same way Aitken keeps one).
+``noise`` is the L2 size of the residual's sampling noise (m) when the loop knows it.
 
 `constant` keeps w fixed; `aitken` adapts it from the last two residuals (Irons &
 Tuck / Küttler & Wall), clipped to [W_MIN, W_MAX] so a noisy DEM load cannot drive the
-update to zero or beyond the FE answer; ``clipped`` counts how often the safeguard acted
-(reported in summary.json).
+update to zero or beyond the FE answer; ``clipped`` counts how often the safeguard acted.
+When the change of the residual between iterations is within its sampling noise
+(||r_k - r_k-1|| < 2 sqrt(2) noise), Aitken's estimate is noise: it keeps its factor
+instead (counted in ``held``); without this, noisy residuals drive the factor to W_MIN
+and the iteration stalls. Both counts are reported in summary.json.
 """
 from __future__ import annotations
 
@@ -19,9 +23,9 @@ class ConstantRelaxation:
 
     def __init__(self, factor: float):
         self.factor = factor
-        self.clipped = 0
+        self.clipped = self.held = 0
 
-    def update(self, u: np.ndarray, u_fe: np.ndarray) -> tuple[np.ndarray, float]:
+    def update(self, u: np.ndarray, u_fe: np.ndarray, noise: float | None = None) -> tuple[np.ndarray, float]:
         return u + self.factor * (u_fe - u), self.factor
 
 
@@ -32,14 +36,16 @@ class AitkenRelaxation:
         self.first = factor
         self.factor = factor
         self.prev_residual = None
-        self.clipped = 0
+        self.clipped = self.held = 0
 
-    def update(self, u: np.ndarray, u_fe: np.ndarray) -> tuple[np.ndarray, float]:
+    def update(self, u: np.ndarray, u_fe: np.ndarray, noise: float | None = None) -> tuple[np.ndarray, float]:
         r = (u_fe - u).ravel()
         if self.prev_residual is not None:
             dr = r - self.prev_residual
             denom = float(dr @ dr)
-            if denom > 0.0:
+            if noise is not None and denom < 8.0 * noise * noise:  # ||dr|| < 2 sqrt(2) noise
+                self.held += 1
+            elif denom > 0.0:
                 w = -self.factor * float(self.prev_residual @ dr) / denom
                 if not (W_MIN <= w <= W_MAX):
                     self.clipped += 1

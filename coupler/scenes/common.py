@@ -44,7 +44,10 @@ def loop_settings(case, radius, **extra) -> LoopSettings:
                         relaxation_factor=cp["relaxation_factor"], average_time=d["average_time"],
                         sample_interval=d["sample_interval"], relax_time=d["relax_time"],
                         swap_relax_time=d["relax_time"] / 4, max_jump=d["max_jump"], radius=radius,
-                        mode=cp["mode"], lost_fraction_limit=d["lost_fraction_limit"], **extra)
+                        mode=cp["mode"], lost_fraction_limit=d["lost_fraction_limit"],
+                        # 'contact' samples the contacts over one more window per iteration
+                        extra_window=d["average_time"] if case["transfer"]["method"] == "contact" else 0.0,
+                        **extra)
 
 
 class ShellWallProblem:
@@ -52,14 +55,15 @@ class ShellWallProblem:
     loads go back to the shell's nodes by ``transfer.method``. ``observe`` adds a scene's
     own entries to each iteration's history."""
 
-    def __init__(self, case, mesh, dem, timers, offset: float, observe=None, hint: str = ""):
-        self.case, self.mesh, self.dem, self.timers = case, mesh, dem, timers
+    def __init__(self, case, mesh, scene, timers, offset: float, observe=None, hint: str = ""):
+        self.case, self.mesh, self.scene, self.timers = case, mesh, scene, timers
+        self.dem = None  # set once the DEM engine runs ('contact' transfer samples it)
         self.nodes = mesh.nodes
         self.offset, self.hint = offset, hint
         self._observe = observe
 
     def wall(self, u, label: str):
-        tr, scene = self.case["transfer"], self.dem.scene
+        tr, scene = self.case["transfer"], self.scene
         mesh = self.mesh if u is None else self.mesh.displaced(u)
         fac = keep_in_period(facets_from_mesh(mesh, split=tr["split"], offset=self.offset), scene)
         validate(fac, scene.box, f"{self.hint}{label}")

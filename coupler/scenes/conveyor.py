@@ -109,7 +109,6 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False) -> None:
     prog.say(f"{case['case']['name']}: {b['spans']} spans of {a:g} m, B = {b['width']:g} m, "
              f"{n_part} particles of r = {1e3 * r:g} mm, dt = {100 * d['timestep'] / t_r:.1f} % of the Rayleigh time")
 
-    dem = make_dem(case, scene, out, prog)
     with timers.phase("io"):
         bm = belt_mesh(b["width"], a, b["spans"], b["troughing_angle_deg"], b["centre_roll"], gap=b["roll_gap"],
                        h=b["element_size"], layer=b["idler_layer"], cell_type=b["cell_type"])
@@ -129,7 +128,7 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False) -> None:
         loads = next(x for x in bearing_loads(sol.reactions, mesh.nodes, bm.rolls) if x["station"] == mid_station)
         return {"bearing_loads_middle_N": {k: loads[k] for k in TABLE1_KEYS}, "sag_mid_m": mid_sag(mesh, sol.u, a)}
 
-    problem = ShellWallProblem(case, mesh, dem, timers, offset=b["thickness"] / 2, observe=observe)
+    problem = ShellWallProblem(case, mesh, scene, timers, offset=b["thickness"] / 2, observe=observe)
     with timers.phase("io"):
         wall0 = problem.wall(None, "the undeformed belt")
     summary["fe"]["facets"] = len(wall0.vertices)
@@ -143,6 +142,9 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False) -> None:
                  f"{1e3 * h['sag_mid_m']:.2f} mm, residual u {_pct(h['residual_displacement'])}, load field "
                  f"{_pct(h['residual_load'])} (noise {_pct(h['noise_displacement'])} / {_pct(h['noise_load'])}), lost {100 * h['lost_fraction']:.3f} %")
 
+    # The DEM process starts last, and is closed whatever happens from here on.
+    dem = problem.dem = make_dem(case, scene, out, prog)
+    warnings = summary.setdefault("warnings", [])
     try:
         with timers.phase("dem"):
             dem.start(wall0)
@@ -156,8 +158,9 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False) -> None:
         summary["dem"].update({"particles_inserted": inserted, "particles_on_belt_at_start": on_belt,
                                "spilled_while_pouring": inserted - on_belt})
         if inserted < 0.99 * n_part:
-            prog.say(f"WARNING: the DEM inserted only {inserted} of {n_part} particles: the load is "
-                     f"{100 * inserted / n_part:.0f} % of bulk.cross_section")
+            warnings.append(f"the DEM inserted only {inserted} of {n_part} particles: the load is "
+                            f"{100 * inserted / n_part:.0f} % of bulk.cross_section")
+            prog.say("WARNING: " + warnings[-1])
         loop = FixedPointLoop(problem, dem, model, settings, timers, prog, on_iteration=on_iteration,
                               lost_reference=on_belt)
         res = loop.run(wall0)
@@ -169,6 +172,9 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False) -> None:
         timers.seconds["io"] += dem.parse_time
     summary.update({"converged": res.converged, "ended_by": res.ended_by, "iterations": len(res.history),
                     "mode": cp["mode"], "accelerator": res.accelerator, "history": res.history})
+    for w in res.warnings:
+        warnings.append(w)
+        prog.say("WARNING: " + w)
     with timers.phase("io"):
         report(case, out, summary, bm, model, res, belt_only, parts)
     summary["wall_time_s"] = timers.report()

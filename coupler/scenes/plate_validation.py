@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from adapters import registry
-from adapters.interfaces import DemMaterial, DemScene, Plane, ShellMaterial, Support, rayleigh_time
+from adapters.interfaces import KAPPA_SHEAR, DemMaterial, DemScene, Plane, ShellMaterial, Support, rayleigh_time
 from meshes.plate_geometry import plate_mesh
 
 from .. import transfer
@@ -29,7 +29,6 @@ from ..timing import Timers
 from . import Scene
 from .common import ShellWallProblem, loop_settings, make_dem, nodal_forces
 
-KAPPA = 5.0 / 6.0  # shear correction of a homogeneous plate
 
 
 def closed_form(x, case) -> np.ndarray:
@@ -39,7 +38,7 @@ def closed_form(x, case) -> np.ndarray:
     L, h, E, nu = p["length"], p["thickness"], p["youngs_modulus"], p["poisson_ratio"]
     D = E * h**3 / (12.0 * (1.0 - nu**2))  # per unit width; = E I / W for nu = 0
     G = E / (2.0 * (1.0 + nu))
-    return lambda q: q * x * (L**3 - 2 * L * x**2 + x**3) / (24 * D) + q * x * (L - x) / (2 * KAPPA * G * h)
+    return lambda q: q * x * (L**3 - 2 * L * x**2 + x**3) / (24 * D) + q * x * (L - x) / (2 * KAPPA_SHEAR * G * h)
 
 
 def _dem_scene(case) -> DemScene:
@@ -76,16 +75,19 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False) -> None:
              f"dt = {100 * d['timestep'] / t_r:.1f} % of the Rayleigh time")
 
     material = ShellMaterial.isotropic(p["youngs_modulus"], p["poisson_ratio"], h, mass_per_area=0.0)
-    dem = make_dem(case, scene, out, prog)
     # Meshes and their walls first: a mesh the DEM would alter stops the run before it starts.
     with timers.phase("io"):
         meshes, problems, walls = {}, {}, {}
         for ct in p["cell_types"]:
             meshes[ct] = plate_mesh(L, W, p["element_size"], ct)
-            problems[ct] = ShellWallProblem(case, meshes[ct], dem, timers, offset=h / 2, hint=f"{ct} ")
+            problems[ct] = ShellWallProblem(case, meshes[ct], scene, timers, offset=h / 2, hint=f"{ct} ")
             walls[ct] = problems[ct].wall(None, "the undeformed plate")
     summary["element_types"] = {}
+    summary["warnings"] = []
     lines = {}  # deflection lines per element type, for the plots
+    dem = make_dem(case, scene, out, prog)  # closed whatever happens from here on
+    for pr in problems.values():
+        pr.dem = dem
     try:
         first = p["cell_types"][0]
         with timers.phase("dem"):
@@ -118,6 +120,7 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False) -> None:
             res = loop.run(walls[ct])
             info = {"iterations": len(res.history), "converged": res.converged, "ended_by": res.ended_by,
                     "accelerator": res.accelerator, "history": res.history}
+            summary["warnings"] += [f"{ct}: {w}" for w in res.warnings]
             info.update(_compare(case, out, ct, mesh, res.facets, model, res, timers, dem))
             summary["element_types"][ct] = {k: v for k, v in info.items() if not k.startswith("_")}
             lines[ct] = info["_line"]

@@ -192,6 +192,19 @@ def test_aitken_does_not_stall_on_noisy_residuals():
     assert min(h["relaxation_factor"] for h in res.history if h["relaxation_factor"]) > 0.05
 
 
+def test_wall_is_held_when_only_the_load_criterion_fails():
+    # displacement within 50 % after the first update, load field to 1e-9: the loop keeps the
+    # wall for another window instead of swapping (which would perturb the load again); the
+    # fake load depends on the wall alone, so the next window repeats it and the loop ends.
+    res, loop = run_loop(ShapeDependentDem(F0, C), K, tolerance_displacement=0.5, tolerance_load=1e-9,
+                         max_iterations=10)
+    h = res.history
+    assert h[1]["criteria_passed"] == {"displacement": True, "load": False}
+    assert h[1]["wall_held"] and h[1]["relaxation_factor"] == 0.0
+    assert res.converged and len(h) == 3 and h[2]["residual_load"] < 1e-12
+    assert loop.n_swaps == 1 and h[2]["swaps"] == 1
+
+
 def test_jumps_are_staged_into_several_swaps():
     dem = ShapeDependentDem(F0, C)
     res, loop = run_loop(dem, K, max_iterations=2, max_jump=0.1, radius=1e-3)

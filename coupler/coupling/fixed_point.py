@@ -37,7 +37,9 @@ HISTORY_KEYS = {
               "(a tolerance inside the noise cannot be met by iterating), and which of the two it was",
     "criteria_passed": "which criteria passed: {displacement: bool, load: bool}",
     "relaxation_factor": "factor of the shape update made after this iteration (1 after iteration 1: the "
-                         "FE answer is taken whole); None when the loop ended here",
+                         "FE answer is taken whole); 0 when the wall was held; None when the loop ended here",
+    "wall_held": "the displacement criterion passed but the load criterion did not: the wall keeps its "
+                 "shape for the next window (a swap would perturb the load it is testing)",
     "total_force_N": "time-averaged total force of the particles on the wall (x, y, z)",
     "total_force_std_N": "standard deviation of the total force over the window's samples",
     "samples": "force samples in the window",
@@ -152,16 +154,25 @@ class FixedPointLoop:
             f_old = fn
             done = s.mode == "two-way" and all(passed.values())
             last = it == iters
-            if not (done or last):
+            # The shape is right but the load is not yet steady: another window on the same wall.
+            # Re-importing the wall resets the contact history and perturbs the load (by ~2 % on
+            # a settled bed), which the load criterion would then measure instead.
+            hold = passed["displacement"] and it > 1
+            entry["wall_held"] = bool(hold and not (done or last))
+            if not (done or last) and not hold:
                 with tm.phase("fe"):  # the accelerator is part of the structure side's update
                     u_next, w = (sol.u.copy(), 1.0) if it == 1 else self.accelerator.update(
                         u_wall, sol.u, noise and noise.residual_l2)
                 entry["relaxation_factor"] = last_factor = w
+            elif entry["wall_held"]:
+                entry["relaxation_factor"] = 0.0
             if self.on_iteration:
                 self.on_iteration(history)
             self._guard(entry)
             if done or last:
                 break
+            if entry["wall_held"]:
+                continue
             facets = self._move_wall(u_wall, u_next, it)
             prog.begin("relax", s.relax_time)
             with tm.phase("dem"):

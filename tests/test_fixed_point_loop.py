@@ -154,6 +154,7 @@ def test_max_iterations_reached_reports_not_converged_with_residual():
     assert res.history[-1]["residual_displacement"] > 1e-6 and res.history[-1]["relaxation_factor"] is None
     assert res.history[0]["residual_displacement"] == pytest.approx(1.0)  # rigid wall: the whole answer
     assert res.history[0]["residual_load"] is None
+    assert len(res.warnings) == 1 and "not converged after 3 iterations" in res.warnings[0]
 
 
 def test_one_way_mode_is_one_iteration_without_convergence_verdict():

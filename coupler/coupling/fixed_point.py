@@ -191,6 +191,12 @@ class FixedPointLoop:
                                     f"{100 * entry['bounds'][name]:.1f} %, not to its tolerance {100 * tol:g} %: "
                                     "the DEM window is too short to resolve that tolerance (lengthen "
                                     "dem.average_time to test it)")
+        if ended == "max_iterations":
+            failed = [n for n, ok in entry["criteria_passed"].items() if not ok]
+            warnings.append(f"not converged after {it} iterations (coupling.max_iterations): the "
+                            + " and the ".join(f"{n} residual {100 * (entry['residual_' + n] or 0):.2f} % > its bound "
+                                               f"{100 * entry['bounds'][n]:.2f} %" for n in failed)
+                            + "; the results are those of the last iteration")
         return LoopResult(history, None if s.mode == "one-way" else bool(done), ended, sol, fn, ff, facets,
                           u_wall, {"kind": self.accelerator.kind, "final_factor": self.accelerator.factor,
                                    "clipped": self.accelerator.clipped, "held_within_noise": self.accelerator.held},

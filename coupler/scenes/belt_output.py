@@ -48,9 +48,9 @@ def plot_history(path, history):
     if df:
         ax[1].semilogy(*zip(*df), "s-", label="load-field change (L2)")
     if nu:
-        ax[1].semilogy(*zip(*nu), "C0:", label="displacement noise (1 std)")
+        ax[1].semilogy(*zip(*nu), "C0:", label="displacement sampling noise")
     if dn:
-        ax[1].semilogy(*zip(*dn), "C1:", label="load noise (1 std)")
+        ax[1].semilogy(*zip(*dn), "C1:", label="load sampling noise")
     ax[1].set_xlabel("coupling iteration")
     ax[1].set_ylabel("relative residual")
     ax[1].legend()

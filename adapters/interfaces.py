@@ -253,6 +253,9 @@ class FacetForces:
     std_mean: np.ndarray | None = None  # (F, 3) sample std of each facet force / sqrt(n), N
     halves: np.ndarray | None = None  # (2, F, 3) means over the first and the second half of the samples
     half_samples: tuple = (0, 0)  # samples in each half (they differ by one for an odd count)
+    samples: np.ndarray | None = None  # (n_samples, F, 3) every sample's facet forces, in time order
+    sample_times: np.ndarray | None = None  # (n_samples,) s
+    kinetic_energy: np.ndarray | None = None  # (K, 2) time [s], translational kinetic energy [J] of the bulk
 
 
 @dataclass

@@ -44,6 +44,7 @@ class LiggghtsDEM:
         # while no mesh wall of scene.native_commands (dem.extra_commands) comes after it (true again after a swap).
         self._belt_wall_last = True
         self.parse_time = 0.0  # s spent reading force dumps (I/O, not DEM)
+        self._ke = None  # (time, kinetic energy) thermo samples while a window runs
         self.proc = LiggghtsProcess(self.workdir, executable, ranks, on_line=self._on_line,
                                     **({} if silence_timeout is None else {"silence_timeout": silence_timeout}))
 
@@ -60,6 +61,11 @@ class LiggghtsDEM:
         parts = line.split()
         if len(parts) >= 2 and parts[0].isdigit() and parts[1].isdigit():
             self.step, self.atoms = int(parts[0]), int(parts[1])
+            if self._ke is not None and len(parts) >= 3:  # thermo_style: step atoms ke c_rke
+                try:
+                    self._ke.append((self.step * self.scene.timestep, float(parts[2])))
+                except ValueError:
+                    pass
             if self.progress and self._run_info:
                 label, start, n = self._run_info
                 self.progress({"phase": label, "done": (self.step - start) / max(n, 1),
@@ -130,7 +136,12 @@ class LiggghtsDEM:
         """Mean per-facet force over a window. The set-up step of a run reports a spurious
         force (twice the load, see the reference notes), so its sample is discarded."""
         every, n, folder, pattern, start = self._window(seconds, interval, "forces", "w", "vtk")
-        self._block(label.replace(" ", "_"), S.sample(pattern, every, n), label, n)
+        self._ke = []
+        try:
+            self._block(label.replace(" ", "_"), S.sample(pattern, every, n), label, n)
+            ke = np.array(self._ke, dtype=float).reshape(-1, 2)
+        finally:
+            self._ke = None
         files = sorted(glob.glob(str(self.workdir / pattern)),
                        key=lambda p: int(re.search(r"_(\d+)\.vtk$", p).group(1)))
         files = [f for f in files if int(re.search(r"_(\d+)\.vtk$", f).group(1)) > start]
@@ -141,7 +152,7 @@ class LiggghtsDEM:
         acc = np.zeros((n_facets, 3))
         acc2 = np.zeros((n_facets, 3))
         half = np.zeros((2, n_facets, 3))
-        totals = []
+        totals, samples, steps = [], [], []
         for k, f in enumerate(files):
             d = read_cell_fields(f)
             ids = d["meshid"][:, 0].astype(np.int64)
@@ -154,6 +165,8 @@ class LiggghtsDEM:
             acc2 += frc * frc
             half[int(2 * k >= len(files))] += frc
             totals.append(frc.sum(axis=0))
+            samples.append(frc)
+            steps.append(int(re.search(r"_(\d+)\.vtk$", f).group(1)))
         totals = np.array(totals)
         m = len(files)
         mean = acc / m
@@ -164,7 +177,9 @@ class LiggghtsDEM:
         n_first = (m + 1) // 2
         halves = np.stack([half[0] / n_first, half[1] / (m - n_first)]) if m >= 2 else None
         return FacetForces(mean, totals.std(axis=0), totals, m, n * self.scene.timestep,
-                           std_mean=np.sqrt(var / m), halves=halves, half_samples=(n_first, m - n_first))
+                           std_mean=np.sqrt(var / m), halves=halves, half_samples=(n_first, m - n_first),
+                           samples=np.array(samples), sample_times=np.array(steps) * self.scene.timestep,
+                           kinetic_energy=ke[ke[:, 0] > start * self.scene.timestep])
 
     def average_contacts(self, seconds: float, interval: float, label="contacts") -> ContactSamples:
         """Every particle-belt contact, sampled every `interval` over a window of `seconds`.

@@ -379,7 +379,7 @@ def baseline_table(params: dict) -> dict:
     }
 
 
-def format_baseline_table(table: dict, simulated: dict | None = None) -> str:
+def format_baseline_table(table: dict, simulated: dict | None = None, simulated_se: dict | None = None) -> str:
     """Plain-text report of :func:`baseline_table`, with the bearing loads side by side:
     this model (Krause/Hettler type, reconstruction), Table 1's Krause/Hettler and FEM–DEM
     rows, and optionally ``simulated`` (a dict with the Table 1 keys, e.g. one station of
@@ -403,7 +403,12 @@ def format_baseline_table(table: dict, simulated: dict | None = None) -> str:
             ("Table 1 FEM-DEM", SEED_TABLE1["fem_dem"])]
     if simulated is not None:
         cols.append(("simulation", simulated))
+    if simulated_se is not None:
+        cols.append(("± standard error", simulated_se))
     L.append(f"{'bearing load [N]':<18}" + "".join(f"{n:>24}" for n, _ in cols))
     for key in TABLE1_KEYS:
         L.append(f"{key:<18}" + "".join(f"{float(c[key]):>24.1f}" if key in c else f"{'-':>24}" for _, c in cols))
+    if simulated_se is not None:
+        L.append("standard error: 1 sigma of the window mean from the force samples' time series, "
+                 "autocorrelation accounted for (coupler/statistics.py)")
     return "\n".join(L)

@@ -52,7 +52,8 @@ def write_csv(path: Path, columns: dict[str, np.ndarray], units: dict[str, str] 
 
 
 def plot_lines(path: Path, x, curves: dict[str, np.ndarray], xlabel: str, ylabel: str, title: str,
-               styles: dict[str, str] | None = None) -> Path:
+               styles: dict[str, str] | None = None, bands: dict[str, np.ndarray] | None = None) -> Path:
+    """Line plot; ``bands`` gives a curve a shaded +-band (e.g. 2 standard errors)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -61,7 +62,9 @@ def plot_lines(path: Path, x, curves: dict[str, np.ndarray], xlabel: str, ylabel
     styles = styles or {}
     fig, ax = plt.subplots(figsize=(7, 4.2), dpi=120)
     for label, y in curves.items():
-        ax.plot(x, y, styles.get(label, "-"), label=label, lw=1.6, ms=4)
+        line, = ax.plot(x, y, styles.get(label, "-"), label=label, lw=1.6, ms=4)
+        if bands and label in bands:
+            ax.fill_between(x, y - bands[label], y + bands[label], color=line.get_color(), alpha=0.25, lw=0)
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.set_title(title)

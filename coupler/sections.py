@@ -36,6 +36,9 @@ DEM = Section("DEM run control.", {
     "silence_timeout": Key(float, "stop with an error when the DEM engine prints nothing for this long "
                            "(a hung engine; LIGGGHTS prints thermo lines while it runs)", unit="s",
                            default=600.0, gt=0.0),
+    "steady_wait_windows": Key(int, "windows still in a start-up transient (load or kinetic energy drifting "
+                               "against their noise) that are discarded at most, per coupling iteration, "
+                               "before the run averages one anyway and says so", default=2, min=0, max=50),
     "lost_fraction_limit": Key(float, "stop when more than this fraction of the particles is behind the "
                                "wall or has left the domain", default=0.001, gt=0.0, max=0.5),
 })

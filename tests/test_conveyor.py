@@ -1,6 +1,7 @@
 """The seed's conveyor scene, reduced variant (cases/three_idlers_quick), two-way coupled
 with real LIGGGHTS and DOLFINx."""
 import json
+import re
 
 import pytest
 
@@ -37,6 +38,22 @@ def test_two_way_iteration_converged(run):
     assert all(x["lost_fraction"] <= 0.001 for x in h)
 
 
+def test_bearing_loads_and_sag_carry_standard_errors(run):
+    out, s = run
+    se = s["bearing_loads_middle_station_se_N"]
+    b = s["bearing_loads_middle_station_N"]
+    for k in ("Fr1a", "Fr1b", "Fr2a", "Fr2b", "Fr3a", "Fr3b"):
+        # a DEM window's mean is uncertain, but far less than the load itself
+        assert 0 < se[k] < 0.1 * abs(b[k]), (k, se[k])
+    assert 0 < s["metrics"]["sag_mid_span_se_m"] < 0.1 * s["metrics"]["sag_mid_span_m"]
+    assert s["standard_errors"]["samples"] == s["history"][-1]["samples"]
+    csv = (out / "bearing_loads.csv").read_text()
+    assert "simulation_standard_error," in csv and "± standard error" in (out / "bearing_loads.txt").read_text()
+    assert "w_se [m]" in (out / "deflection_longitudinal.csv").read_text().splitlines()[0]
+    # every window's steady-state verdict is in the history
+    assert all("steady" in h["steady"] for h in s["history"])
+
+
 def test_vertical_equilibrium_per_idler(run):
     _, s = run
     # Sum of vertical roll loads = weight of material and belt per pitch; 3 % (the
@@ -64,6 +81,22 @@ def test_result_files(run):
     assert "Fr2a" in (out / "bearing_loads.txt").read_text()
     w = s["wall_time_s"]
     assert 0 <= w["overhead_fraction"] < 1
+
+
+def test_a_too_short_start_up_waits_for_steady_state(tmp_path, cli):
+    """The belt starts for 0.05 s only: the first window would average the bed's acceleration.
+    The run discards transient windows (dem.steady_wait_windows) or says it averaged one."""
+    case = tmp_path / "case"
+    case.mkdir()
+    text = (CASE / "case.toml").read_text().replace('mode = "two-way"', 'mode = "one-way"')
+    text = re.sub(r"\naccelerate_time = \S+", "\naccelerate_time = 0.05", text)
+    (case / "case.toml").write_text(text)
+    res = cli(case, "--quiet")
+    assert res.returncode == 0, res.stderr[-2000:]
+    s = json.loads((case / "results" / "summary.json").read_text())
+    st = s["history"][0]["steady"]
+    assert st["waited_s"] > 0  # the first window was a transient and was discarded
+    assert st["steady"] or any("averaged a transient" in w for w in s["warnings"])
 
 
 def test_one_way_mode(tmp_path, cli):

@@ -38,8 +38,9 @@ class SpringStructure:
 class ShapeDependentDem:
     """Vertical load F0 + c * u_wall per node, two independent noisy half windows."""
 
-    def __init__(self, F0, c, noise=0.0, seed=1, lost_after=None):
+    def __init__(self, F0, c, noise=0.0, seed=1, lost_after=None, transient_windows=0):
         self.F0, self.c, self.noise = np.asarray(F0, float), np.asarray(c, float), noise
+        self.transient_windows, self.windows = transient_windows, 0
         self.rng = np.random.default_rng(seed)
         self.u_wall = np.zeros((N, 3))
         self.scene = SimpleNamespace(timestep=1e-4, periodic=(False, False, False))
@@ -52,7 +53,13 @@ class ShapeDependentDem:
         halves = np.stack([exact + self.noise * np.abs(exact).max() * self.rng.standard_normal((N, 3))
                            for _ in range(2)])
         mean = halves.mean(axis=0)
-        return FacetForces(mean, np.zeros(3), mean.sum(axis=0)[None, :], 20, seconds, halves=halves)
+        # 40 samples of the total load: white noise of 1 %, plus a start-up ramp while transient
+        self.windows += 1
+        total = mean.sum(axis=0)
+        k = np.arange(40)
+        level = 1.0 - (0.5 * np.exp(-k / 8.0) if self.windows <= self.transient_windows else 0.0)
+        totals = total[None, :] * (level + 0.01 * self.rng.standard_normal(40))[:, None]
+        return FacetForces(mean, np.zeros(3), totals, 40, seconds, halves=halves)
 
     def set_wall(self, facets, surface_velocity=None, relax=0.0, label="swap", drop_temporary_walls=False):
         self.u_wall = facets.u.copy()
@@ -204,6 +211,17 @@ def test_wall_is_held_when_only_the_load_criterion_fails():
     assert h[1]["wall_held"] and h[1]["relaxation_factor"] == 0.0
     assert res.converged and len(h) == 3 and h[2]["residual_load"] < 1e-12
     assert loop.n_swaps == 1 and h[2]["swaps"] == 1
+
+
+def test_a_transient_window_is_discarded_and_waited_for():
+    dem = ShapeDependentDem(F0, C, transient_windows=1)
+    res, _ = run_loop(dem, K, max_iterations=2)
+    st = res.history[0]["steady"]
+    assert st["steady"] and st["waited_s"] == pytest.approx(0.01) and dem.windows == 3  # 1 discarded
+    # a transient that outlasts the wait is averaged, and the run says so
+    res, _ = run_loop(ShapeDependentDem(F0, C, transient_windows=10), K, max_iterations=1,
+                      steady_wait_windows=2)
+    assert not res.history[0]["steady"]["steady"] and any("averaged a transient" in w for w in res.warnings)
 
 
 def test_jumps_are_staged_into_several_swaps():

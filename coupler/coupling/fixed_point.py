@@ -22,6 +22,7 @@ from typing import Callable, Protocol
 
 import numpy as np
 
+from .. import statistics
 from ..errors import StabilityError
 from . import convergence, jumps, lost, relaxation
 
@@ -47,6 +48,8 @@ HISTORY_KEYS = {
     "w_max_wall_m": "max downward displacement the DEM wall had during the window",
     "swaps": "wall swaps made before this iteration's window (cumulative)",
     "sim_time_s": "simulated DEM time at the end of this iteration's window",
+    "steady": "the window's steady-state test (coupler/statistics.py): steady, MSER truncation point and "
+              "drift z per signal, and the DEM time waited (transient windows discarded) before this one",
     "particles": "particles in the domain (lost-particle guard)",
     "behind_wall": "particles whose centre is more than r/2 behind the wall",
     "left_domain": "particles that left the domain since the wall started moving",
@@ -74,6 +77,8 @@ class LoopSettings:
     lost_fraction_limit: float | None = None  # stop above it; None = no guard
     label: str = ""  # progress prefix (e.g. the element type)
     extra_window: float = 0.0  # s of DEM per iteration outside the loop's window (contact sampling)
+    steady_signals: tuple = ("load",)  # series judged for a transient: 'load', 'kinetic_energy'
+    steady_wait_windows: int = 2  # transient windows discarded at most, per iteration
 
     def work(self) -> float:
         """Simulated DEM time the loop plans for (one swap per update), s."""
@@ -117,6 +122,7 @@ class FixedPointLoop:
         self.lost_reference = lost_reference
         self.accelerator = relaxation.make(settings.relaxation, settings.relaxation_factor)
         self.n_swaps = 0
+        self.warnings: list[str] = []
 
     def run(self, facets) -> LoopResult:
         s, dem, prog, tm = self.s, self.dem, self.progress, self.timers
@@ -126,10 +132,7 @@ class FixedPointLoop:
         last_factor = 0.0  # the rigid wall of iteration 1 carries no noise
         for it in range(1, iters + 1):
             prog.context = f"{s.label}iteration {it}/{iters} "
-            prog.begin("average", s.average_time)
-            with tm.phase("dem"):
-                ff = dem.average_forces(s.average_time, s.sample_interval)
-            prog.end()
+            ff, steady = self._steady_window(it)
             with tm.phase("transfer"):
                 fn = self.problem.nodal_forces(ff, facets)
             with tm.phase("fe"):
@@ -145,7 +148,7 @@ class FixedPointLoop:
                      "total_force_N": ff.mean.sum(axis=0), "total_force_std_N": ff.std_total,
                      "samples": ff.n_samples, "w_max_m": float(-sol.u[:, 2].min()),
                      "w_max_wall_m": float(-u_wall[:, 2].min()), "swaps": self.n_swaps,
-                     "sim_time_s": dem.step * dem.scene.timestep}
+                     "sim_time_s": dem.step * dem.scene.timestep, "steady": steady}
             if self.lost_reference is not None:
                 with tm.phase("io"):
                     entry.update(lost.count(dem.particles("check"), facets, self.lost_reference, s.radius))
@@ -180,7 +183,7 @@ class FixedPointLoop:
             prog.end()
             u_wall = u_next
         ended = "one-way" if s.mode == "one-way" else ("converged" if done else "max_iterations")
-        warnings = []
+        warnings = self.warnings
         if done and "noise" in (entry["bounds"]["displacement_by"], entry["bounds"]["load_by"]):
             # Steady within the DEM's noise: say so, and how far that is from the tolerance.
             ended = "converged_within_noise"
@@ -201,6 +204,36 @@ class FixedPointLoop:
                           u_wall, {"kind": self.accelerator.kind, "final_factor": self.accelerator.factor,
                                    "clipped": self.accelerator.clipped, "held_within_noise": self.accelerator.held},
                           warnings)
+
+    def _steady_window(self, it):
+        """A DEM window that is steady: a window still in a transient (the load or the bulk's
+        kinetic energy drifting against its noise) is discarded and another one run, up to
+        steady_wait_windows times; after that the loop says it averaged a transient."""
+        s, prog, tm = self.s, self.progress, self.timers
+        waited = 0
+        while True:
+            prog.begin("average" if not waited else "average (waiting for steady state)", s.average_time)
+            with tm.phase("dem"):
+                ff = self.dem.average_forces(s.average_time, s.sample_interval)
+            prog.end()
+            signals = {}
+            if "load" in s.steady_signals and ff.totals is not None:
+                signals["load"] = np.linalg.norm(ff.totals, axis=1)
+            ke = getattr(ff, "kinetic_energy", None)
+            if "kinetic_energy" in s.steady_signals and ke is not None and len(ke):
+                signals["kinetic_energy"] = ke[:, 1]
+            v = statistics.steadiness(signals)
+            if v.steady or waited >= s.steady_wait_windows:
+                break
+            waited += 1
+            prog.add_work(s.average_time)
+        if not v.steady:
+            self.warnings.append(
+                f"iteration {it} averaged a transient: {', '.join(k for k, z in v.drift_z.items() if z > 3)} "
+                f"still drifting after {waited} discarded window(s) (dem.steady_wait_windows); lengthen "
+                "dem.accelerate_time / dem.relax_time or allow more waiting")
+        return ff, {"steady": v.steady, "truncation_samples": v.truncation, "drift_z": v.drift_z,
+                    "samples": v.samples, "waited_s": waited * s.average_time}
 
     def _noise(self, ff, facets, fn, sol, last_factor):
         """Sampling noise of both residuals from the two half-window loads (two more

@@ -45,6 +45,7 @@ def loop_settings(case, radius, **extra) -> LoopSettings:
                         sample_interval=d["sample_interval"], relax_time=d["relax_time"],
                         swap_relax_time=d["relax_time"] / 4, max_jump=d["max_jump"], radius=radius,
                         mode=cp["mode"], lost_fraction_limit=d["lost_fraction_limit"],
+                        steady_wait_windows=d["steady_wait_windows"],
                         # 'contact' samples the contacts over one more window per iteration
                         extra_window=d["average_time"] if case["transfer"]["method"] == "contact" else 0.0,
                         **extra)

@@ -25,7 +25,7 @@ from adapters import registry
 from adapters.interfaces import DemMaterial, DemScene, Plane, Support, rayleigh_time
 from meshes.belt_geometry import belt_mesh, radial_direction
 
-from .. import belt_section
+from .. import belt_section, uncertainty
 from ..bearing_loads import bearing_loads
 from ..coupling.fixed_point import FixedPointLoop
 from ..errors import CaseError
@@ -100,7 +100,9 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False) -> None:
     timers = Timers()
     n_part = particle_count(case)
     scene = dem_scene(case, n_part)
-    settings = loop_settings(case, r, self_weight=True, surface_velocity=(b["speed"], 0.0, 0.0))
+    # A moving bed: its kinetic energy must be steady too (a settled bed's only decays).
+    settings = loop_settings(case, r, self_weight=True, surface_velocity=(b["speed"], 0.0, 0.0),
+                             steady_signals=("load", "kinetic_energy"))
     prog = Progress(d["settle_time"] + d["accelerate_time"] + settings.work(), quiet=quiet)
     t_r = rayleigh_time(r, m["density"], m["youngs_modulus"], m["poisson_ratio"])
     summary["dem"] = {"timestep_s": d["timestep"], "rayleigh_time_s": t_r,
@@ -172,11 +174,34 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False) -> None:
         timers.seconds["io"] += dem.parse_time
     summary.update({"converged": res.converged, "ended_by": res.ended_by, "iterations": len(res.history),
                     "mode": cp["mode"], "accelerator": res.accelerator, "history": res.history})
+    # Error bars: every force sample of the last window through the same chain as the mean.
+    centre = np.flatnonzero(np.abs(mesh.nodes[:, 1]) < 1e-9)
+
+    def outputs(sol):
+        return {**observe(sol)["bearing_loads_middle_N"], "sag_mid_m": mid_sag(mesh, sol.u, a),
+                "roll_load_total_N": float(sol.reactions[:, 2].sum()), "w_centre_line": sol.u[centre, 2]}
+
+    with timers.phase("fe"):
+        series = uncertainty.per_sample(problem, model, res.facet_forces, res.facets, True, outputs)
+    unc = uncertainty.standard_errors(series)
+    unc["centre_nodes"] = centre
+    if b["speed"] > 0:
+        # The periodic bed passes the stations with period L/v: a window shorter than that sees
+        # part of the pattern only, and its standard error cannot contain the variation between
+        # windows that comes from it (the iterations' bearing loads show that variation).
+        ratio = d["average_time"] * b["speed"] / (a * b["spans"])
+        unc["window_over_transit_time"] = ratio
+        if ratio < 0.999:
+            w = (f"dem.average_time = {d['average_time']:g} s covers {100 * ratio:.0f} % of the time the bed "
+                 f"takes to pass once through the periodic cell ({a * b['spans'] / b['speed']:g} s): the standard "
+                 "errors are those of this window's mean; slower load variations are not in them")
+            warnings.append(w)
+            prog.say("NOTE: " + w)
     for w in res.warnings:
         warnings.append(w)
         prog.say("WARNING: " + w)
     with timers.phase("io"):
-        report(case, out, summary, bm, model, res, belt_only, parts)
+        report(case, out, summary, bm, model, res, belt_only, parts, unc)
     summary["wall_time_s"] = timers.report()
 
 

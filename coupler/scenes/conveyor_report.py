@@ -27,9 +27,11 @@ def mid_sag(mesh, u, a) -> float:
     return float(u[st, 2].mean() - u[mid, 2].mean())
 
 
-def report(case, out, summary, bm, model, res, belt_only, parts):
+def report(case, out, summary, bm, model, res, belt_only, parts, unc=None):
     """Bearing loads, equilibrium, sag, baselines and profiles of a finished run, into
-    summary (metrics) and files (tables, plots, ParaView)."""
+    summary (metrics) and files (tables, plots, ParaView); ``unc`` holds the standard errors
+    of the last window (coupler/uncertainty.py)."""
+    se = (unc or {}).get("se", {})
     b, m = case["belt"], case["bulk"]
     sol, ff, fac, history = res.solution, res.facet_forces, res.facets, res.history
     a, B, L = b["pitch"], b["width"], b["pitch"] * b["spans"]
@@ -68,6 +70,16 @@ def report(case, out, summary, bm, model, res, belt_only, parts):
     sag = history[-1]["sag_mid_m"]
     sag_string = q * a**2 / (8 * b["tension"])
     summary["bearing_loads_middle_station_N"] = sim
+    sim_se = {k: se[k] for k in TABLE1_KEYS if k in se} or None
+    summary["bearing_loads_middle_station_se_N"] = sim_se
+    summary["standard_errors"] = {"bearing_loads_middle_N": sim_se, "sag_mid_span_m": se.get("sag_mid_m"),
+                                  "roll_load_total_N": se.get("roll_load_total_N"),
+                                  "samples": (unc or {}).get("samples"),
+                                  "max_autocorrelation_time_samples": (unc or {}).get("max_autocorrelation_time_samples"),
+                                  "window_over_transit_time": (unc or {}).get("window_over_transit_time"),
+                                  "meaning": "1 sigma of the last window's mean, from its force samples' time "
+                                             "series with their autocorrelation (not the run-to-run scatter of "
+                                             "the bed, which a second seed measures)"}
     summary["bearing_loads_all_stations"] = stations
     summary["baselines"] = {"krause_hettler_reconstruction_N": kh, "seed_table1_N": t1,
                             "din22101": table["din22101"], "vdi2341": table["vdi2341"]}
@@ -78,7 +90,7 @@ def report(case, out, summary, bm, model, res, belt_only, parts):
         "centre_roll_vs_table1_krause_hettler": {k: (mid[k] - t1["krause_hettler"][k]) / t1["krause_hettler"][k]
                                                  for k in ("Fr2a", "Fr2b")},
         "centre_roll_vs_table1_fem_dem": {k: (mid[k] - t1["fem_dem"][k]) / t1["fem_dem"][k] for k in ("Fr2a", "Fr2b")},
-        "sag_mid_span_m": sag, "sag_string_qa2_8T_m": sag_string, "sag_over_string": sag / sag_string,
+        "sag_mid_span_m": sag, "sag_mid_span_se_m": se.get("sag_mid_m"), "sag_string_qa2_8T_m": sag_string, "sag_over_string": sag / sag_string,
         "sag_belt_only_m": mid_sag(mesh, belt_only.u, a),
         "material_line_load_kg_per_m": mG, "belt_line_load_kg_per_m": mB,
         "load_cross_section_on_belt_m2": mG / m["bulk_density"],
@@ -90,14 +102,17 @@ def report(case, out, summary, bm, model, res, belt_only, parts):
         / history[0]["bearing_loads_middle_N"]["Fr2a"],
         "final_residual_load": history[-1]["residual_load"],
     }
-    text = analytic.format_baseline_table(table, sim)
+    text = analytic.format_baseline_table(table, sim, sim_se)
+    sag_se = se.get("sag_mid_m")
+    text += (f"\nmid-span sag: {1e3 * sag:.2f}" + (f" ± {1e3 * sag_se:.2f}" if sag_se is not None else "")
+             + f" mm (string q a²/(8T) = {1e3 * sag_string:.2f} mm)")
     (out / "bearing_loads.txt").write_text(text + "\n")
-    rows = {k: [sim[k], kh[k], t1["krause_hettler"][k], t1["fem_dem"][k]] for k in TABLE1_KEYS}
+    names = ["simulation", "simulation_standard_error", "krause_hettler_reconstruction", "table1_krause_hettler",
+             "table1_fem_dem"]
+    srcs = [sim, sim_se or {k: float("nan") for k in TABLE1_KEYS}, kh, t1["krause_hettler"], t1["fem_dem"]]
     (out / "bearing_loads.csv").write_text(
         "source," + ",".join(f"{k} [N]" for k in TABLE1_KEYS) + "\n" + "\n".join(
-            name + "," + ",".join(f"{rows[k][i]:.2f}" for k in TABLE1_KEYS)
-            for i, name in enumerate(["simulation", "krause_hettler_reconstruction", "table1_krause_hettler",
-                                      "table1_fem_dem"])) + "\n")
+            name + "," + ",".join(f"{src[k]:.2f}" for k in TABLE1_KEYS) for name, src in zip(names, srcs)) + "\n")
     # The bulk's load on the belt nodes (last window, as the FE model got it): for FE-only
     # studies of the same load, in this tool (benchmarks/section_sensitivity.py) or another.
     F = res.nodal_forces
@@ -110,17 +125,24 @@ def report(case, out, summary, bm, model, res, belt_only, parts):
     cl = cl[np.argsort(x[cl, 0])]
     xs = x[cl, 0]
     string = q / (2 * b["tension"]) * np.mod(xs, a) * (a - np.mod(xs, a))
-    write_csv(out / "deflection_longitudinal.csv", {"x": xs, "w": sol.u[cl, 2], "w_belt_only": belt_only.u[cl, 2],
-                                                    "w_string": -string}, {"x": "m", "w": "m", "w_belt_only": "m",
-                                                                          "w_string": "m"})
+    w_se = np.full(len(cl), np.nan)
+    if "w_centre_line" in se:  # per-node standard error, mapped from the centre-line node set
+        where = {int(n): i for i, n in enumerate(unc["centre_nodes"])}
+        w_se = np.array([se["w_centre_line"][where[int(n)]] for n in cl])
+    write_csv(out / "deflection_longitudinal.csv", {"x": xs, "w": sol.u[cl, 2], "w_se": w_se,
+                                                    "w_belt_only": belt_only.u[cl, 2], "w_string": -string},
+              {"x": "m", "w": "m", "w_se": "m", "w_belt_only": "m", "w_string": "m"})
     if case["output"]["plots"]:
         plot_lines(out / "deflection_longitudinal.png", xs,
                    {"coupled FE-DEM (centre line)": 1e3 * sol.u[cl, 2],
                     "belt self-weight only": 1e3 * belt_only.u[cl, 2],
                     "string q x (a - x) / (2T)": -1e3 * string},
                    "x along the belt [m]", "vertical displacement [mm]",
-                   f"{case['case']['name']}: sag {1e3 * sag:.1f} mm vs qa²/(8T) = {1e3 * sag_string:.1f} mm",
-                   styles={"string q x (a - x) / (2T)": "k--"})
+                   f"{case['case']['name']}: sag {1e3 * sag:.1f}"
+                   + (f" ± {1e3 * sag_se:.1f}" if sag_se is not None else "")
+                   + f" mm vs qa²/(8T) = {1e3 * sag_string:.1f} mm (band: ± 2 standard errors)",
+                   styles={"string q x (a - x) / (2T)": "k--"},
+                   bands={"coupled FE-DEM (centre line)": 2e3 * np.nan_to_num(w_se)})
     for k in range(b["spans"]):
         xm = (k + 0.5) * a
         sec = np.flatnonzero(np.abs(x[:, 0] - xm) < 1e-9)

@@ -1,0 +1,42 @@
+"""Standard errors of the answers a structure gives under a DEM window's load.
+
+Every force sample of the window is put through the same linear chain as the mean
+(facet forces -> nodal forces -> structure solve -> the scene's outputs), so each output
+gets its own time series; its standard error accounts for the series' autocorrelation
+(coupler/statistics.py). The chain is linear, so the mean of the per-sample outputs is the
+output of the mean load.
+"""
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+
+from . import statistics
+
+
+def per_sample(problem, structure, forces, facets, self_weight: bool,
+               outputs: Callable[[object], dict]) -> dict[str, np.ndarray]:
+    """{name: (n_samples, ...) array} of the scene's outputs, one row per force sample."""
+    if getattr(forces, "samples", None) is None:
+        return {}
+    rows: dict[str, list] = {}
+    for f in forces.samples:
+        sol = structure.solve(problem.linear_nodal_forces(f, facets), self_weight=self_weight)
+        for k, v in outputs(sol).items():
+            rows.setdefault(k, []).append(np.asarray(v, float))
+    return {k: np.array(v) for k, v in rows.items()}
+
+
+def standard_errors(series: dict[str, np.ndarray]) -> dict:
+    """{name: standard error} (a float, or an array for array outputs) and the largest
+    autocorrelation time seen (samples)."""
+    out, tau = {}, 1.0
+    for k, x in series.items():
+        if x.ndim == 1:
+            e = statistics.standard_error(x)
+            out[k], tau = e.se, max(tau, e.tau)
+        else:
+            out[k] = statistics.standard_errors(x).reshape(x.shape[1:])
+    return {"se": out, "max_autocorrelation_time_samples": tau,
+            "samples": int(next(iter(series.values())).shape[0]) if series else 0}

@@ -13,6 +13,7 @@ from adapters.interfaces import rayleigh_time
 from .case import load_case
 from .errors import CaseError, EngineError, UserError
 from .results import write_summary
+from .run_folder import RunFolder
 from .sections import RAYLEIGH_LIMIT
 
 
@@ -50,7 +51,11 @@ def run_case(case_dir: Path, out: Path | None = None, quiet: bool = False) -> di
     case = load_case(case_dir)
     checks = preflight(case)
     out = Path(out) if out else Path(case_dir) / "results"
-    out.mkdir(parents=True, exist_ok=True)
+    with RunFolder(out):
+        return _run(case, checks, out, quiet)
+
+
+def _run(case, checks, out, quiet):
     shutil.copy(case["_path"], out / "case.toml")
     summary = {"case": case["case"]["name"], "kind": case["case"]["kind"], "status": "running",
                "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "engines": engine_versions(case),

@@ -10,7 +10,9 @@ the start-up transient (numpy only).
   a truncation point far into the series.
 * ``steadiness(signals)``: a series has a transient when its MSER truncation point lies
   beyond 20 % of it AND the truncated head's mean differs from the rest's by more than 3
-  combined standard errors. On AR(1) series of 25-100 samples this flags 4-6 % of steady
+  combined standard errors AND by more than 1 % of the rest's level. The last condition
+  keeps a statistically significant but immaterial creep out: a flowing bed's kinetic
+  energy has so little noise that a 0.1 % drift is "significant", yet changes no load. On AR(1) series of 25-100 samples this flags 4-6 % of steady
   series and 88-100 % of series that start 10 sigma off and relax over a quarter of the
   window (tests/test_statistics.py); MSER alone flags 16 % of steady ones.
 """
@@ -24,6 +26,7 @@ SOKAL_C = 5.0  # window constant of the automatic windowing
 MSER_BATCH = 5  # MSER-5: batches of 5 samples
 TRANSIENT_FRACTION = 0.2  # a truncation point beyond this fraction of the window ...
 TRANSIENT_Z = 3.0  # ... whose head differs from the rest by more than this many standard errors
+TRANSIENT_RTOL = 0.01  # ... and by more than this fraction of the rest's level (materiality)
 
 
 @dataclass
@@ -94,11 +97,12 @@ class Steadiness:
     truncation: dict  # signal -> MSER truncation point, samples
     drift_z: dict  # signal -> |mean(head) - mean(rest)| / combined standard error
     samples: dict  # signal -> samples in the series
+    drift_rel: dict = None  # signal -> |mean(head) - mean(rest)| / |mean(rest)|
 
 
 def steadiness(signals: dict) -> Steadiness:
     """Whether every signal (name -> series) has stopped drifting relative to its noise."""
-    trunc, zs, n = {}, {}, {}
+    trunc, zs, n, rel = {}, {}, {}, {}
     steady = True
     for name, x in signals.items():
         x = np.asarray(x, float)
@@ -108,9 +112,10 @@ def steadiness(signals: dict) -> Steadiness:
         d = mser_truncation(x)
         trunc[name] = d
         if d <= TRANSIENT_FRACTION * len(x):
-            zs[name] = 0.0
+            zs[name] = rel[name] = 0.0
             continue
         a, b = standard_error(x[:d]), standard_error(x[d:])
         zs[name] = float(abs(a.mean - b.mean) / max(np.hypot(a.se, b.se), 1e-300))
-        steady &= zs[name] <= TRANSIENT_Z
-    return Steadiness(bool(steady), trunc, zs, n)
+        rel[name] = float(abs(a.mean - b.mean) / max(abs(b.mean), 1e-300))
+        steady &= zs[name] <= TRANSIENT_Z or rel[name] <= TRANSIENT_RTOL
+    return Steadiness(bool(steady), trunc, zs, n, rel)

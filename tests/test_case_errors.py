@@ -116,3 +116,25 @@ def test_keys_documents_the_belt_section_with_units(cli):
     out = res.stdout
     for needle in ("[belt_section]", "bending_L", "in N m", "membrane_L", "in N/m", "cord_diameter", "preset"):
         assert needle in out, needle
+
+
+def test_results_folder_that_is_not_a_results_folder_is_refused(tmp_path, cli):
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "thesis.tex").write_text("precious")
+    res = cli(QUICK.parent, "--out", out, "--quiet")
+    assert_user_error(res, str(out), "no summary.json")
+    assert (out / "thesis.tex").read_text() == "precious"
+
+
+def test_a_second_run_into_a_locked_folder_is_refused(tmp_path, cli):
+    import fcntl
+
+    out = tmp_path / "results"
+    out.mkdir()
+    with open(out / ".coupler.lock", "a+") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)  # a run in progress holds it
+        fh.write("pid 12345\n")
+        fh.flush()
+        res = cli(QUICK.parent, "--out", out, "--quiet")
+    assert_user_error(res, "another run (pid 12345) is writing into", str(out))

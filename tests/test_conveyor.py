@@ -114,3 +114,20 @@ def test_one_way_mode(tmp_path, cli):
     walls = sorted((case / "results" / "dem").glob("belt_*.stl"))
     assert len(walls) == 2 and walls[0].read_bytes() == walls[1].read_bytes()
     assert abs(s["metrics"]["equilibrium_error_per_idler"]["middle"]) <= 0.03
+
+
+def test_rerun_of_an_edited_case_reads_only_its_own_files(tmp_path, cli):
+    """The second run into the same results folder (sample interval doubled) must not average
+    the force dumps the first one left there."""
+    case = tmp_path / "case"
+    case.mkdir()
+    text = (CASE / "case.toml").read_text().replace('mode = "two-way"', 'mode = "one-way"')
+    (case / "case.toml").write_text(text)
+    assert cli(case, "--quiet").returncode == 0
+    first = json.loads((case / "results" / "summary.json").read_text())["history"][0]["samples"]
+    (case / "case.toml").write_text(re.sub(r"\nsample_interval = \S+", "\nsample_interval = 0.02", text))
+    res = cli(case, "--quiet")
+    assert res.returncode == 0, res.stderr[-2000:]
+    second = json.loads((case / "results" / "summary.json").read_text())["history"][0]["samples"]
+    # 0.25 s windows: 25 samples at 0.01 s, 12 at 0.02 s (whole intervals), not 25 + 12
+    assert first == 25 and second == 12, (first, second)

@@ -42,6 +42,15 @@ def test_transient_test_rarely_flags_steady_series_and_catches_a_start_up():
         assert caught / 300 > 0.80, (n, caught)
 
 
+def test_an_immaterial_creep_is_not_a_transient():
+    # kinetic energy of a flowing bed: level 400 J, noise 0.05 J, a 0.2 % creep over the window:
+    # statistically clear (z >> 3), but below the 1 % materiality bound
+    rng = np.random.default_rng(4)
+    x = 400.0 * (1 + 0.002 * np.exp(-np.arange(80) / 20.0)) + 0.05 * rng.standard_normal(80)
+    s = st.steadiness({"ke": x})
+    assert s.drift_z["ke"] > 3 and s.drift_rel["ke"] < 0.01 and s.steady
+
+
 def test_a_ramp_is_a_transient_and_short_series_are_not_judged():
     ramp = np.minimum(np.arange(60) / 30.0, 1.0) + 0.01 * np.random.default_rng(2).standard_normal(60)
     s = st.steadiness({"ke": ramp})

@@ -229,10 +229,12 @@ class FixedPointLoop:
             prog.add_work(s.average_time)
         if not v.steady:
             self.warnings.append(
-                f"iteration {it} averaged a transient: {', '.join(k for k, z in v.drift_z.items() if z > 3)} "
+                f"iteration {it} averaged a transient: "
+                f"{', '.join(f'{k} (by {100 * v.drift_rel[k]:.1f} %)' for k, z in v.drift_z.items() if z > 3)} "
                 f"still drifting after {waited} discarded window(s) (dem.steady_wait_windows); lengthen "
                 "dem.accelerate_time / dem.relax_time or allow more waiting")
         return ff, {"steady": v.steady, "truncation_samples": v.truncation, "drift_z": v.drift_z,
+                    "drift_relative": v.drift_rel,
                     "samples": v.samples, "waited_s": waited * s.average_time}
 
     def _noise(self, ff, facets, fn, sol, last_factor):

@@ -1,0 +1,79 @@
+"""A run owns its results folder: one run at a time (a lock), and it starts from a clean
+working area, so it only ever reads files it wrote itself.
+
+Re-running an edited case into the same folder must not average force dumps an earlier
+run left there (different sample intervals leave differently numbered files), and two runs
+into one folder must not interleave their inputs. The lock is an advisory ``flock`` held
+for the life of the run: it is released by the kernel however the process ends.
+"""
+from __future__ import annotations
+
+import fcntl
+import os
+import shutil
+from pathlib import Path
+
+from .errors import UserError
+
+LOCK = ".coupler.lock"
+# What a run writes at the top of its folder; anything else there is not the coupler's.
+RESULT_SUFFIXES = (".csv", ".png", ".xdmf", ".h5", ".vtu", ".pvd", ".json", ".txt", ".toml")
+WORK_DIRS = ("dem",)  # the engines' working areas, removed before a run starts
+
+
+class RunFolder:
+    def __init__(self, out: Path):
+        self.out = Path(out)
+        self._fh = None
+
+    def __enter__(self):
+        try:
+            self.out.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise UserError(f"the results folder {self.out} cannot be created ({exc.strerror}); give --out "
+                            "a writable folder.") from None
+        if not self.out.is_dir():
+            raise UserError(f"--out {self.out} is a file, not a folder; give --out a folder.")
+        self._fh = open(self.out / LOCK, "a+")
+        try:
+            fcntl.flock(self._fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            self._fh.seek(0)
+            who = self._fh.read().strip() or "another process"
+            self._fh.close()
+            raise UserError(f"another run ({who}) is writing into {self.out}; wait for it to end, or give this "
+                            "one its own folder with --out.") from None
+        self._fh.seek(0)
+        self._fh.truncate()
+        self._fh.write(f"pid {os.getpid()}\n")
+        self._fh.flush()
+        self._clean()
+        return self
+
+    def _clean(self):
+        """Remove what an earlier run left: the engines' working areas and the result files;
+        a folder holding anything else is not a results folder and is refused."""
+        entries = [p for p in self.out.iterdir() if p.name != LOCK]
+        if entries and not (self.out / "summary.json").is_file():
+            raise UserError(f"the results folder {self.out} is not empty and holds no earlier run's results "
+                            "(no summary.json); a run replaces its folder's contents, so give --out an empty "
+                            "or a results folder.")
+        foreign = [p.name for p in entries if not (
+            (p.is_dir() and p.name in WORK_DIRS) or (p.is_file() and p.suffix in RESULT_SUFFIXES))]
+        if foreign:
+            raise UserError(f"the results folder {self.out} holds files that are not a run's results "
+                            f"({', '.join(sorted(foreign)[:5])}{', ...' if len(foreign) > 5 else ''}); a run "
+                            "replaces the folder's contents, so give --out an empty or a results folder.")
+        for p in self.out.iterdir():
+            if p.name == LOCK:
+                continue
+            if p.is_dir():
+                shutil.rmtree(p)
+            else:
+                p.unlink()
+
+    def __exit__(self, *exc):
+        if self._fh:
+            fcntl.flock(self._fh, fcntl.LOCK_UN)
+            self._fh.close()
+        return False

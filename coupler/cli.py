@@ -33,8 +33,20 @@ def _parser():
     return p
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM (a batch scheduler's stop, `kill`): handled like Ctrl-C, so every engine is
+    stopped and summary.json records the interruption."""
+
+
+def _on_sigterm(signum, frame):
+    raise Terminated("SIGTERM")
+
+
 def main(argv=None) -> int:
+    import signal
+
     args = _parser().parse_args(argv)
+    signal.signal(signal.SIGTERM, _on_sigterm)
     try:
         _refuse_mpi_world()
         if args.case_dir == "check":
@@ -51,9 +63,13 @@ def main(argv=None) -> int:
     except (UserError, EngineError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return exc.exit_code
-    except KeyboardInterrupt:
-        print("interrupted: results written so far are kept", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:
+        what = "SIGTERM" if isinstance(exc, Terminated) else "SIGINT"
+        where = getattr(exc, "results", None)
+        print(f"interrupted ({what}): the engines were stopped; "
+              + (f"summary.json in {where} says 'interrupted', results written so far are kept there"
+                 if where else "nothing had been written yet"), file=sys.stderr)
+        return 143 if isinstance(exc, Terminated) else 130
 
 
 def _refuse_mpi_world():

@@ -71,6 +71,12 @@ def _run(case, checks, out, quiet):
         if not isinstance(exc, CaseError):  # a run stopped: say where its files are
             exc.args = (f"{exc} (case {case['_path']}; everything written so far is in {out})",)
         raise
+    except KeyboardInterrupt as exc:  # SIGINT, or SIGTERM (coupler.cli): the scene's finally stopped the DEM
+        summary["status"] = "interrupted"
+        summary["error"] = f"interrupted by {exc.args[0] if exc.args else 'SIGINT'}"
+        write_summary(out, summary)
+        exc.results = str(out)
+        raise
     except Exception as exc:  # a bug: keep the results and the traceback for the report
         summary["status"] = "crashed"
         summary["error"] = "".join(traceback.format_exception(exc))

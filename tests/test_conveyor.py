@@ -131,3 +131,34 @@ def test_rerun_of_an_edited_case_reads_only_its_own_files(tmp_path, cli):
     second = json.loads((case / "results" / "summary.json").read_text())["history"][0]["samples"]
     # 0.25 s windows: 25 samples at 0.01 s, 12 at 0.02 s (whole intervals), not 25 + 12
     assert first == 25 and second == 12, (first, second)
+
+
+def test_sigterm_records_interrupted_and_stops_the_engines(tmp_path):
+    """A batch scheduler's stop (SIGTERM) during the DEM run: exit 143, summary.json says
+    'interrupted', no LIGGGHTS process of this run is left."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    case = tmp_path / "case"
+    case.mkdir()
+    (case / "case.toml").write_text((CASE / "case.toml").read_text())
+    out = case / "results"
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    p = subprocess.Popen([sys.executable, "-m", "coupler", str(case), "--quiet"], cwd=ROOT, env=env,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    log = out / "dem" / "log.liggghts"
+    t0 = time.time()
+    while not (log.exists() and "run" in log.read_text(errors="replace")) and time.time() - t0 < 120:
+        time.sleep(0.5)  # until LIGGGHTS is running
+    time.sleep(2.0)
+    p.send_signal(signal.SIGTERM)
+    _, err = p.communicate(timeout=120)
+    assert p.returncode == 143, err[-2000:]
+    assert "interrupted (SIGTERM)" in err and "Traceback" not in err
+    s = json.loads((out / "summary.json").read_text())
+    assert s["status"] == "interrupted" and "SIGTERM" in s["error"]
+    left = subprocess.run(["pgrep", "-f", str(log)], capture_output=True, text=True).stdout.split()
+    assert not left, left

@@ -103,13 +103,18 @@ def dg0_space(msh):
     return fem.FunctionSpace(msh, ("DG", 0))
 
 
+# FFCx waits only 10 s (its default) for a form another process is compiling into the same
+# cache, then raises "JIT compilation timed out": two runs started together on a cold cache
+# (a study's parallel runs) would fail on the shell forms, which take longer than that.
+JIT_TIMEOUT_S = 900
+
+
 def form(a, options: dict | None = None):
     """Compile a UFL form (``options`` are form-compiler options, named per version)."""
-    if options is None:
-        return fem.form(a)
+    jit = {"timeout": JIT_TIMEOUT_S}
     if NEW_API:
-        return fem.form(a, form_compiler_options=options)
-    return fem.form(a, form_compiler_params=options)
+        return fem.form(a, form_compiler_options=options, jit_options=jit)
+    return fem.form(a, form_compiler_params=options or {}, jit_params=jit)
 
 
 def cell_dofs(dofmap) -> np.ndarray:

@@ -28,12 +28,22 @@ def load_case(case_dir) -> dict:
         raise CaseError(path, "case.toml", None, "a TOML file named case.toml in the case folder",
                         "no such file")
     try:
-        data = tomllib.loads(path.read_text())
+        text = path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise CaseError(path, "(encoding)", None, "a UTF-8 text file (TOML is UTF-8; save it as UTF-8)",
+                        f"a byte that is not UTF-8 at position {exc.start}") from None
+    except OSError as exc:
+        raise CaseError(path, "case.toml", None, "a readable file", f"no read access ({exc.strerror})") from None
+    try:
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise CaseError(path, "(syntax)", None, "valid TOML (https://toml.io)", f"a syntax error: {exc}")
+        raise CaseError(path, "(syntax)", None, "valid TOML (https://toml.io)", f"a syntax error: {exc}") from None
     scenes = registry()
+    if not isinstance(data.get("case", {}), dict):
+        raise CaseError(path, "case", data["case"], "a table [case] with name and kind",
+                        "a value instead of a table")
     kind = (data.get("case") or {}).get("kind")
-    if kind not in scenes:
+    if not isinstance(kind, str) or kind not in scenes:
         raise CaseError(path, "case.kind", kind, "one of " + ", ".join(map(repr, scenes)))
     case = validate(path, data, sections(kind))
     if scenes[kind].check:

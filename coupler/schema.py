@@ -7,6 +7,7 @@ allowed. The same descriptions print the key reference (`coupler keys`).
 from __future__ import annotations
 
 import copy
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -28,7 +29,7 @@ class Key:
     item: type | None = None  # element type of a list
 
     def allowed(self) -> str:
-        t = {float: "a number", int: "an integer", str: "a string", bool: "true or false",
+        t = {float: "a number (finite)", int: "an integer", str: "a string", bool: "true or false",
              list: "a list"}.get(self.type, str(self.type))
         if self.type is list and self.item:
             t = f"a list of {self.item.__name__}"
@@ -62,7 +63,9 @@ def _check_value(path, name, key: Key, value):
         raise CaseError(path, name, value, key.allowed(), f"the wrong type ({type(value).__name__})")
     if key.type is list:
         for v in value:
-            if key.item is float and isinstance(v, int):
+            if key.item is float and isinstance(v, (int, float)) and not isinstance(v, bool):
+                if not math.isfinite(v):
+                    raise CaseError(path, name, value, key.allowed(), "a value that is not a finite number")
                 continue
             if key.item and not isinstance(v, key.item):
                 raise CaseError(path, name, value, key.allowed())
@@ -73,7 +76,7 @@ def _check_value(path, name, key: Key, value):
         raise CaseError(path, name, value, key.allowed())
     if key.type in (int, float):
         if (key.min is not None and value < key.min) or (key.max is not None and value > key.max) \
-                or (key.gt is not None and value <= key.gt) or value != value:
+                or (key.gt is not None and value <= key.gt) or not math.isfinite(value):
             raise CaseError(path, name, value, key.allowed(), f"value {value!r} out of its range")
     return value
 

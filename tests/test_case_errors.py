@@ -138,3 +138,28 @@ def test_a_second_run_into_a_locked_folder_is_refused(tmp_path, cli):
         fh.flush()
         res = cli(QUICK.parent, "--out", out, "--quiet")
     assert_user_error(res, "another run (pid 12345) is writing into", str(out))
+
+
+@pytest.mark.parametrize("edit, needles", [
+    (lambda t: t.replace('kind = "conveyor"', 'kind = ["conveyor"]'), ["case.kind", "'conveyor'"]),
+    (lambda t: 'case = "conveyor"\n' + re.sub(r"\[case\]\n(.*\n){3}", "", t, count=1), ["'case'", "a table"]),
+    (lambda t: re.sub(r"\ntension = \S+", "\ntension = inf", t), ["belt.tension", "inf", "finite"]),
+    (lambda t: re.sub(r"\ncross_section = \S+", "\ncross_section = inf", t), ["bulk.cross_section", "inf"]),
+    (lambda t: re.sub(r"\nyoungs_modulus = \S+", "\nyoungs_modulus = inf", t), ["bulk.youngs_modulus"]),
+    (lambda t: re.sub(r"\nroll_gap = \S+", "\nroll_gap = nan", t), ["belt.roll_gap", "nan"]),
+])
+def test_everyday_mistakes_are_clear_errors(tmp_path, cli, edit, needles):
+    d = make_case(tmp_path, edit, CONVEYOR)
+    assert_user_error(cli("check", d), str(d / "case.toml"), *needles)
+
+
+@pytest.mark.parametrize("payload", [
+    "# Grüße\n".encode("latin-1"),  # a Latin-1 comment
+    "# case\n".encode("utf-16"),  # UTF-16 with a BOM
+    b"\xff\xfe\x00\x00binary\x00",
+])
+def test_a_case_file_that_is_not_utf8_is_a_clear_error(tmp_path, cli, payload):
+    d = tmp_path / "case"
+    d.mkdir()
+    (d / "case.toml").write_bytes(payload + CONVEYOR.read_bytes())
+    assert_user_error(cli("check", d), str(d / "case.toml"), "UTF-8")

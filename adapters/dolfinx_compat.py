@@ -104,8 +104,9 @@ def dg0_space(msh):
 
 
 # FFCx waits only 10 s (its default) for a form another process is compiling into the same
-# cache, then raises "JIT compilation timed out": two runs started together on a cold cache
-# (a study's parallel runs) would fail on the shell forms, which take longer than that.
+# cache, then raises "JIT compilation timed out". The shell forms compile in ~2.5 s on an
+# idle machine, but runs started together on a cold cache (a study's parallel runs) on a
+# loaded one can take longer.
 JIT_TIMEOUT_S = 900
 
 

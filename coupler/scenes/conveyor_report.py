@@ -133,16 +133,8 @@ def report(case, out, summary, bm, model, res, belt_only, parts, unc=None):
                                                     "w_belt_only": belt_only.u[cl, 2], "w_string": -string},
               {"x": "m", "w": "m", "w_se": "m", "w_belt_only": "m", "w_string": "m"})
     if case["output"]["plots"]:
-        plot_lines(out / "deflection_longitudinal.png", xs,
-                   {"coupled FE-DEM (centre line)": 1e3 * sol.u[cl, 2],
-                    "belt self-weight only": 1e3 * belt_only.u[cl, 2],
-                    "string q x (a - x) / (2T)": -1e3 * string},
-                   "x along the belt [m]", "vertical displacement [mm]",
-                   f"{case['case']['name']}: sag {1e3 * sag:.1f}"
-                   + (f" ± {1e3 * sag_se:.1f}" if sag_se is not None else "")
-                   + f" mm vs qa²/(8T) = {1e3 * sag_string:.1f} mm (band: ± 2 standard errors)",
-                   styles={"string q x (a - x) / (2T)": "k--"},
-                   bands={"coupled FE-DEM (centre line)": 2e3 * np.nan_to_num(w_se)})
+        plot_profile(out / "deflection_longitudinal.png", case["case"]["name"], xs, sol.u[cl, 2], w_se,
+                     belt_only.u[cl, 2], -string, sag, sag_se, sag_string)
     for k in range(b["spans"]):
         xm = (k + 0.5) * a
         sec = np.flatnonzero(np.abs(x[:, 0] - xm) < 1e-9)
@@ -172,3 +164,14 @@ def _developed_width(mesh) -> float:
 
 def _rel(p, q) -> float:
     return abs(p - q) / max(abs(p), abs(q), 1e-300)
+
+
+def plot_profile(path, name, xs, w, w_se, w_belt, w_string, sag, sag_se, sag_string):
+    """Centre-line deflection with its +-2 standard-error band, the belt alone and the string."""
+    coupled = "coupled FE-DEM, centre line (band: ± 2 SE)"
+    plot_lines(path, xs, {coupled: 1e3 * w, "belt self-weight only": 1e3 * w_belt,
+                          "string q x (a - x) / (2T)": 1e3 * w_string},
+               "x along the belt [m]", "vertical displacement [mm]",
+               f"{name}: sag {1e3 * sag:.2f}" + (f" ± {1e3 * sag_se:.2f}" if sag_se is not None else "")
+               + f" mm, string qa²/(8T) {1e3 * sag_string:.1f} mm",
+               styles={"string q x (a - x) / (2T)": "k--"}, bands={coupled: 2e3 * np.nan_to_num(w_se)})

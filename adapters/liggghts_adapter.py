@@ -26,6 +26,11 @@ _INSERTED = re.compile(r"^INFO: Particle insertion \S+: inserted (\d+) particle"
 _MESH_WALL = re.compile(r"^\s*fix\s+\S+\s+\S+\s+wall/gran\b.*\smesh\s")
 
 
+def _damaged(kind: str, path, exc) -> EngineError:
+    return EngineError("LIGGGHTS", f"the {kind} dump {path} is damaged or truncated ({exc!r}); a full disk or a "
+                       "killed run leaves such files. Free space and rerun the case.")
+
+
 class LiggghtsDEM:
     def __init__(self, workdir, scene: S.DemScene, executable="liggghts", ranks=1,
                  progress: Callable[[dict], None] | None = None, silence_timeout: float | None = None):
@@ -154,7 +159,11 @@ class LiggghtsDEM:
         half = np.zeros((2, n_facets, 3))
         totals, samples, steps = [], [], []
         for k, f in enumerate(files):
-            d = read_cell_fields(f)
+            try:
+                d = read_cell_fields(f)
+                d["meshid"], d["f"]  # noqa: B018  (both fields must be there)
+            except (ValueError, IndexError, KeyError, OSError) as exc:
+                raise _damaged("force", f, exc) from None
             ids = d["meshid"][:, 0].astype(np.int64)
             if len(ids) != n_facets or ids.max() >= n_facets:
                 raise EngineError("LIGGGHTS", f"{f} holds {len(ids)} facets, the belt STL has {n_facets}: "
@@ -199,7 +208,10 @@ class LiggghtsDEM:
         t0 = time.perf_counter()
         snaps = []
         for f in glob.glob(str(self.workdir / pattern)):
-            snaps += read_local_dump(f)
+            try:
+                snaps += read_local_dump(f)
+            except (ValueError, IndexError, OSError) as exc:
+                raise _damaged("contact", f, exc) from None
         snaps = sorted((s for s in snaps if s.step > start), key=lambda s: s.step)
         if not snaps:
             raise EngineError("LIGGGHTS", f"no contact samples were written to {folder}.")

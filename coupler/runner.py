@@ -1,6 +1,7 @@
 """Runs a case: validate, check engines, dispatch to the scene, keep results on failure."""
 from __future__ import annotations
 
+import os
 import platform
 import shutil
 import time
@@ -27,6 +28,9 @@ def preflight(case: dict) -> list[str]:
                         f"at most {RAYLEIGH_LIMIT:g} x the Rayleigh time {t_r:.3g} s, i.e. "
                         f"<= {RAYLEIGH_LIMIT * t_r:.3g} s, for these particles",
                         f"value {d['timestep']:g} s = {100 * frac:.0f} % of the Rayleigh time")
+    if os.sep in d["executable"] and not os.path.isabs(d["executable"]):
+        # the engine starts in its own working folder: a relative path must not move with it
+        d["executable"] = os.path.abspath(d["executable"])
     registry.dem_preflight(d["engine"], d["executable"], d["ranks"], f"dem.executable in {case['_path']}")
     return [f"time step {d['timestep']:.3g} s = {100 * frac:.1f} % of the Rayleigh time {t_r:.3g} s"]
 

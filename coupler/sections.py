@@ -72,3 +72,28 @@ OUTPUT = Section("What is written besides summary.json.", {
     "vtk": Key(bool, "write belt displacement for ParaView", default=True),
     "plots": Key(bool, "write PNG plots", default=True),
 }, required=False)
+
+
+SEED_MAX = 2**31 - 1  # LIGGGHTS 3.8 reads seeds as int
+
+
+def is_prime(n: int) -> bool:
+    if n < 2:
+        return False
+    if n % 2 == 0:
+        return n == 2
+    f = 3
+    while f * f <= n:
+        if n % f == 0:
+            return False
+        f += 2
+    return True
+
+
+def check_seed(path, key: str, seed: int) -> None:
+    """LIGGGHTS 3.8 aborts without a message on a seed that is not a prime > 10000."""
+    from .errors import CaseError
+
+    if seed > SEED_MAX or not is_prime(seed):
+        raise CaseError(path, key, seed, f"a prime number between 10001 and {SEED_MAX} (e.g. 15485863, 32452843)",
+                        f"the value {seed}, which is not such a prime (LIGGGHTS 3.8 would stop without a message)")

@@ -163,3 +163,42 @@ def test_a_case_file_that_is_not_utf8_is_a_clear_error(tmp_path, cli, payload):
     d.mkdir()
     (d / "case.toml").write_bytes(payload + CONVEYOR.read_bytes())
     assert_user_error(cli("check", d), str(d / "case.toml"), "UTF-8")
+
+
+@pytest.mark.parametrize("seed", [10001, 2**31 + 11])  # 10001 = 73 x 137; above int32 (2^31 + 11 is prime)
+def test_a_seed_liggghts_cannot_take_is_refused(tmp_path, cli, seed):
+    d = make_case(tmp_path, lambda t: t.replace("[particles]\n", f"[particles]\nseed = {seed}\n"))
+    assert_user_error(cli("check", d), "particles.seed", str(seed), "prime")
+
+
+def test_a_relative_executable_is_resolved_where_the_user_runs(tmp_path, cli):
+    import shutil
+
+    (tmp_path / "bin").mkdir()
+    exe = tmp_path / "bin" / "liggghts"
+    exe.symlink_to(shutil.which("liggghts"))
+    d = make_case(tmp_path, lambda t: t.replace("[dem]\n", '[dem]\nexecutable = "bin/liggghts"\n'))
+    res = cli("check", d, cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+
+
+def test_a_truncated_force_dump_is_an_engine_error_naming_the_file(tmp_path):
+    import numpy as np
+
+    from adapters.engine_error import EngineError
+    from adapters.interfaces import DemMaterial, DemScene
+    from adapters.liggghts_adapter import LiggghtsDEM
+
+    class Stub(LiggghtsDEM):  # the file handling of average_forces, without a LIGGGHTS run
+        def __init__(self, workdir):
+            self.workdir, self.n_facets, self.step, self.parse_time = workdir, 2, 0, 0.0
+            self.scene = DemScene(np.zeros((3, 2)), DemMaterial(0.01, 2650, 5e7, 0.25, 0.4, 0.5, 0.0), 1e-4)
+            self.proc = type("P", (), {"n_blocks": 0})()
+            self._ke = None
+
+        def _block(self, *a, **k):
+            (self.workdir / "forces").mkdir(exist_ok=True)
+            (self.workdir / "forces" / "w001_10.vtk").write_text("# vtk DataFile\nCELL_DATA 2\nFIELD Fi")
+
+    with pytest.raises(EngineError, match="w001_10.vtk is damaged or truncated"):
+        Stub(tmp_path).average_forces(0.001, 0.001)

@@ -32,7 +32,7 @@ from ..errors import CaseError
 from ..progress import Progress
 from ..results import write_summary
 from ..schema import Key, Section
-from ..sections import COUPLING, DEM, OUTPUT, TRANSFER
+from ..sections import COUPLING, DEM, OUTPUT, TRANSFER, check_seed
 from ..timing import Timers
 from . import Scene
 from .common import ShellWallProblem, loop_settings, make_dem
@@ -257,6 +257,7 @@ CONVEYOR_DEM = Section(DEM.doc, {
 
 def check(path, c):
     """Rules that tie this scene's keys together (the schema checks keys one at a time)."""
+    check_seed(path, "bulk.seed", c["bulk"]["seed"])
     b, m = c["belt"], c["bulk"]
     belt_section.check(path, c["belt_section"], b)
     if b["thickness"] is None:  # a construction gives it

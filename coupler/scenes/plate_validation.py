@@ -24,7 +24,7 @@ from ..errors import CaseError
 from ..progress import Progress
 from ..results import plot_lines, write_csv, write_summary
 from ..schema import Key, Section
-from ..sections import COUPLING, DEM, OUTPUT, TRANSFER
+from ..sections import COUPLING, DEM, OUTPUT, TRANSFER, check_seed
 from ..timing import Timers
 from . import Scene
 from .common import ShellWallProblem, loop_settings, make_dem, nodal_forces
@@ -270,6 +270,7 @@ PARTICLES = Section("The bulk material (monodisperse spheres).", {
 
 def check(path, c):
     """Rules that tie this scene's keys together (the schema checks keys one at a time)."""
+    check_seed(path, "particles.seed", c["particles"]["seed"])
     p = c["plate"]
     if p["element_size"] > min(p["length"], p["width"]):
         raise CaseError(path, "plate.element_size", p["element_size"],

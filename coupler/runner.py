@@ -11,6 +11,7 @@ from pathlib import Path
 from adapters import registry
 from adapters.interfaces import rayleigh_time
 
+from . import budget
 from .case import load_case
 from .errors import CaseError, EngineError, UserError
 from .results import write_summary
@@ -31,8 +32,14 @@ def preflight(case: dict) -> list[str]:
     if os.sep in d["executable"] and not os.path.isabs(d["executable"]):
         # the engine starts in its own working folder: a relative path must not move with it
         d["executable"] = os.path.abspath(d["executable"])
+    lines = [f"time step {d['timestep']:.3g} s = {100 * frac:.1f} % of the Rayleigh time {t_r:.3g} s"]
+    scene = _scene(case)
+    if scene.budget:  # sizes before anything is allocated
+        est = scene.budget(case)
+        budget.check(case["_path"], case, est)
+        lines += est.lines()
     registry.dem_preflight(d["engine"], d["executable"], d["ranks"], f"dem.executable in {case['_path']}")
-    return [f"time step {d['timestep']:.3g} s = {100 * frac:.1f} % of the Rayleigh time {t_r:.3g} s"]
+    return lines
 
 
 def _scene(case):

@@ -15,6 +15,8 @@ def case_section(kinds) -> Section:
         "name": Key(str, "case name, used in summary.json"),
         "kind": Key(str, "which scene to build", choices=tuple(kinds)),
         "description": Key(str, "one line for humans", default=""),
+        "max_wall_hours": Key(float, "refuse the case when its estimated DEM wall time exceeds this",
+                              unit="h", default=168.0, gt=0.0),
     })
 
 

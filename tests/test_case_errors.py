@@ -202,3 +202,23 @@ def test_a_truncated_force_dump_is_an_engine_error_naming_the_file(tmp_path):
 
     with pytest.raises(EngineError, match="w001_10.vtk is damaged or truncated"):
         Stub(tmp_path).average_forces(0.001, 0.001)
+
+
+@pytest.mark.parametrize("edit, needles", [
+    # sizes that cannot fit: refused by `check` with the estimate, before anything is allocated
+    (lambda t: re.sub(r"\nelement_size = \S+", "\nelement_size = 1e-5", t), ["(size)", "GB", "dofs"]),
+    (lambda t: re.sub(r"\nsettle_time = \S+", "\nsettle_time = 1e9", t), ["case.max_wall_hours", "h of DEM"]),
+    (lambda t: re.sub(r"\naverage_time = \S+", "\naverage_time = 1e4", t), ["dem.sample_interval", "dump files"]),
+    # geometry that cannot hold the load
+    (lambda t: re.sub(r"\ncross_section = \S+", "\ncross_section = 1.0", t),
+     ["bulk.cross_section", "what this trough holds"]),
+    (lambda t: re.sub(r"\nradius = \S+", "\nradius = 0.2", t), ["bulk.radius", "quarter of the centre roll"]),
+])
+def test_sizes_and_loads_that_cannot_fit_are_refused_with_the_estimate(tmp_path, cli, edit, needles):
+    d = make_case(tmp_path, edit, CONVEYOR)
+    assert_user_error(cli("check", d), str(d / "case.toml"), *needles)
+
+
+def test_check_prints_the_size_estimate(cli):
+    res = cli("check", CONVEYOR.parent)
+    assert res.returncode == 0 and "estimate:" in res.stdout and "particles" in res.stdout

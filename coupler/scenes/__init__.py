@@ -22,6 +22,7 @@ class Scene:
     run: Callable  # run(case, out, summary, quiet) -> None
     check: Callable | None = None  # check(path, case) -> None, raises CaseError
     particles: Callable = field(default=lambda case: case["particles"])  # the bulk section (for pre-flight)
+    budget: Callable | None = None  # budget(case) -> coupler.budget.Estimate, before anything is allocated
 
 
 def registry() -> dict[str, Scene]:

@@ -25,7 +25,7 @@ from adapters import registry
 from adapters.interfaces import DemMaterial, DemScene, Plane, Support, rayleigh_time
 from meshes.belt_geometry import belt_mesh, radial_direction
 
-from .. import belt_section, uncertainty
+from .. import analytic, belt_section, budget, uncertainty
 from ..bearing_loads import bearing_loads
 from ..coupling.fixed_point import FixedPointLoop
 from ..errors import CaseError
@@ -42,7 +42,7 @@ from .conveyor_report import TABLE1_KEYS, mid_sag, report
 def particle_count(case) -> int:
     b, m = case["belt"], case["bulk"]
     vol = m["cross_section"] * b["pitch"] * b["spans"] * m["bulk_density"] / m["density"]
-    return int(round(vol / (4.0 / 3.0 * math.pi * m["radius"] ** 3)))
+    return int(round(vol / (4.0 / 3.0 * math.pi * m["radius"] ** 3)))  # sizes checked by the budget first
 
 
 def dem_scene(case, n_particles) -> DemScene:
@@ -255,6 +255,17 @@ CONVEYOR_DEM = Section(DEM.doc, {
 })
 
 
+def estimate(case) -> budget.Estimate:
+    b, d, cp = case["belt"], case["dem"], case["coupling"]
+    iters = 1 if cp["mode"] == "one-way" else cp["max_iterations"]
+    windows = iters * (1 + d["steady_wait_windows"]) * (2 if case["transfer"]["method"] == "contact" else 1)
+    sim = d["settle_time"] + d["accelerate_time"] + windows * d["average_time"] + iters * 1.25 * d["relax_time"]
+    m = case["bulk"]
+    n = m["cross_section"] * b["pitch"] * b["spans"] * m["bulk_density"] / m["density"] / (4.0 / 3.0 * math.pi
+                                                                                        * m["radius"] ** 3)
+    return budget.estimate(case, n, b["pitch"] * b["spans"] * b["width"], b["element_size"], sim, windows)
+
+
 def check(path, c):
     """Rules that tie this scene's keys together (the schema checks keys one at a time)."""
     check_seed(path, "bulk.seed", c["bulk"]["seed"])
@@ -277,9 +288,26 @@ def check(path, c):
         raise CaseError(path, "bulk.fill_width", m["fill_width"], f"at most the belt width {b['width']:g} m")
 
 
+def _check_load(path, c):
+    """The trough must be able to hold the load, and a particle must fit the trough."""
+    b, m = c["belt"], c["bulk"]
+    if 2 * m["radius"] > b["centre_roll"] / 2:
+        raise CaseError(path, "bulk.radius", m["radius"], f"at most a quarter of the centre roll "
+                        f"({b['centre_roll'] / 4:g} m) so that particles fill the trough", "particles larger than that")
+    try:
+        # DIN 22101 cross-section with a generous 30 deg surcharge: more does not stay on the belt
+        cap = analytic.din_cross_section(b["width"], b["centre_roll"], b["troughing_angle_deg"], 30.0).A
+    except ValueError:
+        return  # a centre roll wider than the usable width: the belt rules above speak for it
+    if m["cross_section"] > cap:
+        raise CaseError(path, "bulk.cross_section", m["cross_section"], f"at most {cap:.4g} m^2, what this "
+                        f"trough holds (DIN 22101 with a 30 deg surcharge)", "more load than the belt can carry")
+
+
 PLUGIN = Scene(kind="conveyor", doc="a troughed belt over three-roll idler stations, periodic cell",
                sections={"belt": BELT, "belt_section": belt_section.SECTION, "bulk": BULK, "dem": CONVEYOR_DEM,
                          "transfer": TRANSFER,
                          "coupling": COUPLING, "output": OUTPUT},
-               run=lambda case, out, summary, quiet=False: run(case, out, summary, quiet), check=check,
-               particles=lambda case: case["bulk"])
+               run=lambda case, out, summary, quiet=False: run(case, out, summary, quiet),
+               check=lambda path, c: (check(path, c), _check_load(path, c)), particles=lambda case: case["bulk"],
+               budget=estimate)

@@ -18,7 +18,7 @@ from adapters import registry
 from adapters.interfaces import KAPPA_SHEAR, DemMaterial, DemScene, Plane, ShellMaterial, Support, rayleigh_time
 from meshes.plate_geometry import plate_mesh
 
-from .. import transfer
+from .. import budget, transfer
 from ..coupling.fixed_point import FixedPointLoop
 from ..errors import CaseError
 from ..progress import Progress
@@ -268,6 +268,16 @@ PARTICLES = Section("The bulk material (monodisperse spheres).", {
 })
 
 
+def estimate(case) -> budget.Estimate:
+    p, m, d, cp = case["plate"], case["particles"], case["dem"], case["coupling"]
+    iters = (1 if cp["mode"] == "one-way" else cp["max_iterations"]) * max(1, len(p["cell_types"]))
+    contact = 1 + int(case["transfer"]["method"] == "contact") + int("contact" in case["transfer"]["compare"])
+    windows = iters * (1 + d["steady_wait_windows"]) * contact
+    sim = d["settle_time"] + windows * d["average_time"] + iters * 1.25 * d["relax_time"]
+    n = m["fill_fraction"] * p["length"] * p["width"] * m["fill_height"] / (4.0 / 3.0 * np.pi * m["radius"] ** 3)
+    return budget.estimate(case, n, p["length"] * p["width"], p["element_size"], sim, windows)
+
+
 def check(path, c):
     """Rules that tie this scene's keys together (the schema checks keys one at a time)."""
     check_seed(path, "particles.seed", c["particles"]["seed"])
@@ -291,4 +301,5 @@ def check(path, c):
 PLUGIN = Scene(kind="plate_validation", doc="a plate on two line supports under a settled particle bed",
                sections={"plate": PLATE, "particles": PARTICLES, "dem": DEM, "transfer": TRANSFER,
                          "coupling": COUPLING, "output": OUTPUT},
-               run=lambda case, out, summary, quiet=False: run(case, out, summary, quiet), check=check)
+               run=lambda case, out, summary, quiet=False: run(case, out, summary, quiet), check=check,
+               budget=estimate)

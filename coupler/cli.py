@@ -46,7 +46,7 @@ def main(argv=None) -> int:
     import signal
 
     args = _parser().parse_args(argv)
-    signal.signal(signal.SIGTERM, _on_sigterm)
+    previous = None
     try:
         _refuse_mpi_world()
         if args.case_dir == "check":
@@ -57,6 +57,7 @@ def main(argv=None) -> int:
             raise UserError(f"unexpected argument '{args.rest}'; see coupler --help")
         from .runner import run_case
 
+        previous = signal.signal(signal.SIGTERM, _on_sigterm)  # only while a run is on
         summary = run_case(Path(args.case_dir), Path(args.out) if args.out else None, quiet=args.quiet)
         print(f"results: {summary['_out']}")
         return 0
@@ -70,6 +71,9 @@ def main(argv=None) -> int:
               + (f"summary.json in {where} says 'interrupted', results written so far are kept there"
                  if where else "nothing had been written yet"), file=sys.stderr)
         return 143 if isinstance(exc, Terminated) else 130
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
 
 
 def _refuse_mpi_world():

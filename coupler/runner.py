@@ -1,6 +1,7 @@
 """Runs a case: validate, check engines, dispatch to the scene, keep results on failure."""
 from __future__ import annotations
 
+import errno
 import os
 import platform
 import shutil
@@ -58,6 +59,12 @@ def engine_versions(case: dict) -> dict:
     return out
 
 
+def _crashed(summary, out, exc):
+    summary["status"] = "crashed"
+    summary["error"] = "".join(traceback.format_exception(exc))
+    write_summary(out, summary)
+
+
 def run_case(case_dir: Path, out: Path | None = None, quiet: bool = False) -> dict:
     case = load_case(case_dir)
     checks = preflight(case)
@@ -82,6 +89,22 @@ def _run(case, checks, out, quiet):
         if not isinstance(exc, CaseError):  # a run stopped: say where its files are
             exc.args = (f"{exc} (case {case['_path']}; everything written so far is in {out})",)
         raise
+    except OSError as exc:
+        if exc.errno not in (errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES):
+            _crashed(summary, out, exc)
+            raise
+        # The disk filled up (or became read-only) under the run: one clear message, not a
+        # chain of tracebacks; the summary is written if there is room left for it.
+        why = {errno.ENOSPC: "the disk is full", errno.EDQUOT: "the disk quota is exhausted",
+               errno.EROFS: "the file system is read-only", errno.EACCES: "writing is not permitted"}[exc.errno]
+        summary["status"] = "failed"
+        summary["error"] = f"{why} ({exc.filename or out})"
+        try:
+            write_summary(out, summary)
+        except OSError:
+            pass
+        raise UserError(f"the run stopped because {why} while writing {exc.filename or out}; free space (or "
+                        f"give --out another place) and rerun. What was written before is in {out}.") from None
     except KeyboardInterrupt as exc:  # SIGINT, or SIGTERM (coupler.cli): the scene's finally stopped the DEM
         summary["status"] = "interrupted"
         summary["error"] = f"interrupted by {exc.args[0] if exc.args else 'SIGINT'}"
@@ -89,9 +112,7 @@ def _run(case, checks, out, quiet):
         exc.results = str(out)
         raise
     except Exception as exc:  # a bug: keep the results and the traceback for the report
-        summary["status"] = "crashed"
-        summary["error"] = "".join(traceback.format_exception(exc))
-        write_summary(out, summary)
+        _crashed(summary, out, exc)
         raise
     write_summary(out, summary)
     return summary

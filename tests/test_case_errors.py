@@ -222,3 +222,26 @@ def test_sizes_and_loads_that_cannot_fit_are_refused_with_the_estimate(tmp_path,
 def test_check_prints_the_size_estimate(cli):
     res = cli("check", CONVEYOR.parent)
     assert res.returncode == 0 and "estimate:" in res.stdout and "particles" in res.stdout
+
+
+def test_a_full_disk_during_a_run_is_one_clear_error(tmp_path, monkeypatch, capsys):
+    """The scene's writes fail with ENOSPC: the run ends with one paragraph and
+    summary.json says 'failed' (a fake scene: the coupler's own error path)."""
+    import errno
+    import json
+
+    from coupler import runner
+    from coupler.cli import main
+
+    def full_disk(case, out, summary, quiet=False):
+        raise OSError(errno.ENOSPC, "No space left on device", str(out / "dem" / "forces" / "w001_50.vtk"))
+
+    fake = type("S", (), {"run": staticmethod(full_disk), "budget": None,
+                          "particles": staticmethod(lambda c: c["particles"])})()
+    monkeypatch.setattr(runner, "_scene", lambda case: fake)
+    out = tmp_path / "results"
+    code = main([str(QUICK.parent), "--out", str(out), "--quiet"])
+    err = capsys.readouterr().err
+    assert code == 2 and "the disk is full" in err and "w001_50.vtk" in err and "Traceback" not in err
+    s = json.loads((out / "summary.json").read_text())
+    assert s["status"] == "failed" and "disk is full" in s["error"]

@@ -9,7 +9,7 @@ coupler an engine by name. All quantities in SI units.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Callable, Protocol
+from typing import Protocol
 
 import numpy as np
 
@@ -250,11 +250,9 @@ class FacetForces:
     totals: np.ndarray  # (n_samples, 3) total force per sample
     n_samples: int
     window: float  # s
-    std_mean: np.ndarray | None = None  # (F, 3) sample std of each facet force / sqrt(n), N
     halves: np.ndarray | None = None  # (2, F, 3) means over the first and the second half of the samples
     half_samples: tuple = (0, 0)  # samples in each half (they differ by one for an odd count)
     samples: np.ndarray | None = None  # (n_samples, F, 3) every sample's facet forces, in time order
-    sample_times: np.ndarray | None = None  # (n_samples,) s
     kinetic_energy: np.ndarray | None = None  # (K, 2) time [s], translational kinetic energy [J] of the bulk
 
 
@@ -306,9 +304,6 @@ class DemEngine(Protocol):
     def particles(self, label: str = "snapshot") -> Particles: ...
 
     def close(self) -> None: ...
-
-
-ProgressCallback = Callable[[dict], None]
 
 
 # dt / Rayleigh time above which a Hertzian DEM run is not trusted (the usual rule of thumb

@@ -147,18 +147,14 @@ class LiggghtsDEM:
             ke = np.array(self._ke, dtype=float).reshape(-1, 2)
         finally:
             self._ke = None
-        files = sorted(glob.glob(str(self.workdir / pattern)),
-                       key=lambda p: int(re.search(r"_(\d+)\.vtk$", p).group(1)))
-        files = [f for f in files if int(re.search(r"_(\d+)\.vtk$", f).group(1)) > start]
-        if not files:
+        found = sorted((int(re.search(r"_(\d+)\.vtk$", f).group(1)), f) for f in glob.glob(str(self.workdir / pattern)))
+        found = [(k, f) for k, f in found if k > start]  # time step of the sample, file
+        if not found:
             raise EngineError("LIGGGHTS", f"no force samples were written to {folder}.")
         t0 = time.perf_counter()
         n_facets = self.n_facets
-        acc = np.zeros((n_facets, 3))
-        acc2 = np.zeros((n_facets, 3))
-        half = np.zeros((2, n_facets, 3))
-        totals, samples, steps = [], [], []
-        for k, f in enumerate(files):
+        samples = []
+        for _, f in found:
             try:
                 d = read_cell_fields(f)
                 d["meshid"], d["f"]  # noqa: B018  (both fields must be there)
@@ -170,24 +166,16 @@ class LiggghtsDEM:
                                   "LIGGGHTS altered the mesh.")
             frc = np.zeros((n_facets, 3))
             frc[ids] = d["f"]
-            acc += frc
-            acc2 += frc * frc
-            half[int(2 * k >= len(files))] += frc
-            totals.append(frc.sum(axis=0))
             samples.append(frc)
-            steps.append(int(re.search(r"_(\d+)\.vtk$", f).group(1)))
-        totals = np.array(totals)
-        m = len(files)
-        mean = acc / m
-        # Per-facet scatter of the samples (not corrected for autocorrelation).
-        var = np.maximum(acc2 / m - mean * mean, 0.0) * m / max(m - 1, 1)
+        samples = np.array(samples)
+        totals = samples.sum(axis=1)
+        m = len(samples)
         self.parse_time += time.perf_counter() - t0
         # Half-window means let the coupler estimate the noise of any derived field.
         n_first = (m + 1) // 2
-        halves = np.stack([half[0] / n_first, half[1] / (m - n_first)]) if m >= 2 else None
-        return FacetForces(mean, totals.std(axis=0), totals, m, n * self.scene.timestep,
-                           std_mean=np.sqrt(var / m), halves=halves, half_samples=(n_first, m - n_first),
-                           samples=np.array(samples), sample_times=np.array(steps) * self.scene.timestep,
+        halves = np.stack([samples[:n_first].mean(axis=0), samples[n_first:].mean(axis=0)]) if m >= 2 else None
+        return FacetForces(samples.mean(axis=0), totals.std(axis=0), totals, m, n * self.scene.timestep,
+                           halves=halves, half_samples=(n_first, m - n_first), samples=samples,
                            kinetic_energy=ke[ke[:, 0] > start * self.scene.timestep])
 
     def average_contacts(self, seconds: float, interval: float, label="contacts") -> ContactSamples:

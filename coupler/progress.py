@@ -61,3 +61,8 @@ class Progress:
             return "--:--"
         s = int(s)
         return f"{s // 3600:d}:{s % 3600 // 60:02d}:{s % 60:02d}"
+
+
+def percent(v) -> str:
+    """A relative value for a progress line: '3.21 %', or '-' when there is none yet."""
+    return "-" if v is None else f"{100 * v:.2f} %"

@@ -75,23 +75,6 @@ class BeltMesh:
         return np.unique(np.concatenate([r.nodes for r in self.rolls if r.station == station]))
 
 
-def bending_length(E_L: float, thickness: float, tension: float, width: float, nu_LT: float = 0.0,
-                   E_T: float | None = None) -> float:
-    """√(EI/T) [m] of a HOMOGENEOUS belt (D11 = E_L t³ / 12 / (1 - nu_LT nu_TL)): width of
-    the bending boundary layer of a tensioned belt at an idler. A layered belt bends far
-    softer than its membrane modulus suggests: use :func:`bending_length_D` with the
-    section's D11 (``ShellSection.D11_neutral``)."""
-    nu_TL = nu_LT * (E_T if E_T is not None else E_L) / E_L
-    D11 = E_L * thickness ** 3 / (12.0 * (1.0 - nu_LT * nu_TL))
-    return bending_length_D(D11, tension, width)
-
-
-def bending_length_D(D11: float, tension: float, width: float) -> float:
-    """√(D11 B / T) [m] from the bending stiffness per width D11 [N m] (about the neutral
-    surface), tension T [N] and belt width B [m]."""
-    return math.sqrt(D11 * width / tension)
-
-
 def belt_mesh(width: float = 0.8, pitch: float = 1.0, n_spans: int = 3, troughing_angle: float = 30.0,
               centre_roll: float = 0.315, wing_roll: float | None = None, gap: float = 0.01,
               rolls: int = 3, h: float = 0.05, h_cross: float | None = None, layer: float = 0.1,

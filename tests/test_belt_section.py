@@ -22,7 +22,7 @@ import pytest
 from adapters.dolfinx_shell import ShellMaterial, ShellModel, ShellSection, Support
 from coupler import belt_section as bs
 from coupler.errors import CaseError
-from meshes.belt_geometry import belt_mesh, bending_length, bending_length_D, radial_direction
+from meshes.belt_geometry import belt_mesh, radial_direction
 from meshes.plate_geometry import plate_mesh
 
 G_ACC = 9.81
@@ -362,16 +362,15 @@ def test_bending_length_from_actual_D():
     sec = bs.section_from_case(_values(preset="ST2500"), {"thickness": None, "mass_per_area": MASS})
     lb = sec.bending_length(T, B)
     assert lb == pytest.approx(math.sqrt(sec.D11_neutral * B / T), rel=1e-14)
-    assert bending_length_D(sec.D11_neutral, T, B) == pytest.approx(lb, rel=1e-14)
     info = bs.describe(sec, T, B)
     assert info["bending_length_m"] == lb and info["D11_neutral_N_m"] == sec.D11_neutral
     assert info["bending_length_mid_m"] == pytest.approx(math.sqrt(sec.D[0, 0] * B / T), rel=1e-14)
     assert 0.05 < lb < 0.2 and info["bending_length_homogeneous_m"] > 5 * lb  # old model: 0.77 m
-    # homogeneous: all three ways agree with the old E_L t^3 / 12 formula
+    # homogeneous: the old E_L t^3 / 12 / (1 - nu_LT nu_TL) formula
     mat = ShellMaterial(**BELT, thickness=THK, mass_per_area=MASS)
-    old = bending_length(BELT["E_L"], THK, T, B, BELT["nu_LT"], BELT["E_T"])
+    nu_TL = BELT["nu_LT"] * BELT["E_T"] / BELT["E_L"]
+    old = math.sqrt(BELT["E_L"] * THK**3 / (12 * (1 - BELT["nu_LT"] * nu_TL)) * B / T)
     assert mat.bending_length(T, B) == pytest.approx(old, rel=1e-14)
-    assert bending_length_D(mat.section().D[0, 0], T, B) == pytest.approx(old, rel=1e-14)
 
 
 def test_nonlinear_tangent_symmetric_with_coupling():

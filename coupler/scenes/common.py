@@ -59,6 +59,7 @@ class ShellWallProblem:
     def __init__(self, case, mesh, scene, timers, offset: float, observe=None, hint: str = ""):
         self.case, self.mesh, self.scene, self.timers = case, mesh, scene, timers
         self.dem = None  # set once the DEM engine runs ('contact' transfer samples it)
+        self._operator = (None, None)  # (facets, its facet-to-node operator): built once per wall
         self.nodes = mesh.nodes
         self.offset, self.hint = offset, hint
         self._observe = observe
@@ -71,14 +72,18 @@ class ShellWallProblem:
         return fac
 
     def nodal_forces(self, forces, facets):
-        return nodal_forces(self.dem, self.mesh, facets, forces, self.case["transfer"]["method"],
-                            self.case["dem"], self.timers)
+        if self.case["transfer"]["method"] == "contact":
+            return nodal_forces(self.dem, self.mesh, facets, forces, "contact", self.case["dem"], self.timers)
+        return self.linear_nodal_forces(forces.mean, facets)
 
     def linear_nodal_forces(self, facet_forces, facets):
         """The facet-to-node map of the method (consistent for 'contact', which needs
-        contact points): used on the half-window means for the noise estimate."""
-        m = self.case["transfer"]["method"]
-        return transfer.nodal_forces(self.mesh, facets, facet_forces, method="consistent" if m == "contact" else m)
+        contact points), built once per wall: the mean, the half-window means and every
+        sample of a window go through the same operator."""
+        if self._operator[0] is not facets:
+            m = self.case["transfer"]["method"]
+            self._operator = (facets, transfer.build_operator(self.mesh, facets, "consistent" if m == "contact" else m))
+        return self._operator[1].apply(facet_forces)
 
     def observe(self, solution) -> dict:
         return self._observe(solution) if self._observe else {}

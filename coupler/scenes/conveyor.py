@@ -29,7 +29,7 @@ from .. import analytic, belt_section, budget, uncertainty
 from ..bearing_loads import bearing_loads
 from ..coupling.fixed_point import FixedPointLoop
 from ..errors import CaseError
-from ..progress import Progress
+from ..progress import Progress, percent
 from ..results import write_summary
 from ..schema import Key, Section
 from ..sections import COUPLING, DEM, OUTPUT, TRANSFER, check_seed
@@ -141,8 +141,8 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False) -> None:
         write_summary(out, summary)
         h = history[-1]
         prog.say(f"iteration {h['iteration']}: load {-h['total_force_N'][2]:.1f} N, mid-span sag "
-                 f"{1e3 * h['sag_mid_m']:.2f} mm, residual u {_pct(h['residual_displacement'])}, load field "
-                 f"{_pct(h['residual_load'])} (noise {_pct(h['noise_displacement'])} / {_pct(h['noise_load'])}), lost {100 * h['lost_fraction']:.3f} %")
+                 f"{1e3 * h['sag_mid_m']:.2f} mm, residual u {percent(h['residual_displacement'])}, load field "
+                 f"{percent(h['residual_load'])} (noise {percent(h['noise_displacement'])} / {percent(h['noise_load'])}), lost {100 * h['lost_fraction']:.3f} %")
 
     # The DEM process starts last, and is closed whatever happens from here on.
     dem = problem.dem = make_dem(case, scene, out, prog)
@@ -203,10 +203,6 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False) -> None:
     with timers.phase("io"):
         report(case, out, summary, bm, model, res, belt_only, parts, unc)
     summary["wall_time_s"] = timers.report()
-
-
-def _pct(v):
-    return "-" if v is None else f"{100 * v:.2f} %"
 
 
 BELT = Section("Belt and idlers: a periodic cell of `spans` spans between three-roll idler stations.", {
@@ -286,6 +282,7 @@ def check(path, c):
                         f"less than the particle density {m['density']:g} kg/m^3")
     if m["fill_width"] > b["width"]:
         raise CaseError(path, "bulk.fill_width", m["fill_width"], f"at most the belt width {b['width']:g} m")
+    _check_load(path, c)
 
 
 def _check_load(path, c):
@@ -309,5 +306,5 @@ PLUGIN = Scene(kind="conveyor", doc="a troughed belt over three-roll idler stati
                          "transfer": TRANSFER,
                          "coupling": COUPLING, "output": OUTPUT},
                run=lambda case, out, summary, quiet=False: run(case, out, summary, quiet),
-               check=lambda path, c: (check(path, c), _check_load(path, c)), particles=lambda case: case["bulk"],
+               check=check, particles=lambda case: case["bulk"],
                budget=estimate)

@@ -21,7 +21,7 @@ from meshes.plate_geometry import plate_mesh
 from .. import budget, transfer
 from ..coupling.fixed_point import FixedPointLoop
 from ..errors import CaseError
-from ..progress import Progress
+from ..progress import Progress, percent
 from ..results import plot_lines, write_csv, write_summary
 from ..schema import Key, Section
 from ..sections import COUPLING, DEM, OUTPUT, TRANSFER, check_seed
@@ -112,7 +112,7 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False) -> None:
                 write_summary(out, summary)
                 h_ = history[-1]
                 prog.say(f"{ct} iteration {h_['iteration']}: w_max {1e3 * h_['w_max_m']:.4f} mm, residual u "
-                         f"{_pct(h_['residual_displacement'])}, load {_pct(h_['residual_load'])}")
+                         f"{percent(h_['residual_displacement'])}, load {percent(h_['residual_load'])}")
 
             settings.label = f"{ct} "
             loop = FixedPointLoop(problems[ct], dem, model, settings, timers, prog, on_iteration=on_iteration,
@@ -140,10 +140,6 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False) -> None:
     summary["wall_time_s"] = timers.report()
     if case["output"]["plots"]:
         _plot(out, case, summary, lines)
-
-
-def _pct(v):
-    return "-" if v is None else f"{100 * v:.2f} %"
 
 
 def _supports(mesh, L):

@@ -7,8 +7,12 @@ setup:
 	@./setup.sh
 run: setup
 	$(PY) -m coupler $(CASE)
+# The watchdog tests kill process trees (mpirun ranks included); in the interpreter that has
+# loaded DOLFINx and its MPI singleton they crashed pytest (SIGSEGV) in 3 of 9 runs here,
+# never in a process of their own (12 of 12): they run in their own interpreter.
 test: setup
-	$(PY) -m pytest -q tests
+	$(PY) -m pytest -q tests --ignore=tests/test_liggghts_watchdog.py
+	$(PY) -m pytest -q tests/test_liggghts_watchdog.py
 bench: setup
 	$(PY) benchmarks/bench_transfer.py
 	$(PY) benchmarks/bench_shell.py

@@ -1,0 +1,1 @@
+"""One module per stability map (benchmarks/stability_map.py runs them)."""

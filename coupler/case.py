@@ -8,6 +8,7 @@ from __future__ import annotations
 import tomllib
 from pathlib import Path
 
+from . import fidelity
 from .errors import CaseError
 from .scenes import registry
 from .schema import validate
@@ -45,11 +46,16 @@ def load_case(case_dir) -> dict:
     kind = (data.get("case") or {}).get("kind")
     if not isinstance(kind, str) or kind not in scenes:
         raise CaseError(path, "case.kind", kind, "one of " + ", ".join(map(repr, scenes)))
-    case = validate(path, data, sections(kind))
+    setting = (data.get("case") or {}).get("fidelity", "auto")
+    case = validate(path, data, sections(kind), fidelity=setting if setting in ("auto", "fixed") else "fixed")
+    # Choices first: the scene's rules tying keys together then see the values the run uses.
+    choices = fidelity.resolve(path, case, scenes[kind].choose) if setting == "auto" else []
     if scenes[kind].check:
         scenes[kind].check(path, case)
     _check_dem(path, case)
     case["_path"], case["_dir"] = str(path), str(Path(case_dir))
+    case["_fidelity"] = fidelity.summary_entry(setting, choices)
+    case["_fidelity_lines"] = fidelity.lines(choices)
     return case
 
 
@@ -68,3 +74,30 @@ def _check_dem(path, c):
     if d["sample_interval"] < d["timestep"]:
         raise CaseError(path, "dem.sample_interval", d["sample_interval"],
                         f"at least dem.timestep = {d['timestep']:g} s")
+
+
+def used_case_text(case: dict) -> str:
+    """The case as the run uses it — every key, chosen ones included — as TOML with
+    fidelity 'fixed': running this file again repeats the run's settings exactly."""
+    def value(v):
+        if isinstance(v, bool):
+            return "true" if v else "false"
+        if isinstance(v, str):
+            return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+        if isinstance(v, float):
+            return repr(v)
+        if isinstance(v, list):
+            return "[" + ", ".join(value(x) for x in v) + "]"
+        return str(v)
+
+    lines = [f"# {case['_path']} as run, every key written out (case.fidelity = 'auto' choices included)."]
+    for name, sec in case.items():
+        if name.startswith("_") or not isinstance(sec, dict):
+            continue
+        lines.append(f"\n[{name}]")
+        for k, v in sec.items():
+            if name == "case" and k == "fidelity":
+                v = "fixed"
+            if v is not None:  # TOML has no null: a key left out means its default (none)
+                lines.append(f"{k} = {value(v)}")
+    return "\n".join(lines) + "\n"

@@ -34,6 +34,13 @@ class RenderUnavailable(RuntimeError):
     """VTK is missing or cannot render without a display."""
 
 
+
+def _case_file(out):
+    """The case as run (every key written out) where the run wrote one, else its copy."""
+    used = out / "case_used.toml"
+    return used if used.is_file() else out / "case.toml"
+
+
 def _vtk():
     if not os.environ.get("DISPLAY") and "VTK_DEFAULT_OPENGL_WINDOW" not in os.environ:
         # No X: go straight to EGL (skips VTK's failed X attempt and its warning).
@@ -275,7 +282,7 @@ def render(out: Path) -> list[Path]:
     out = Path(out)
     vtk = _vtk()
     summary = json.loads((out / "summary.json").read_text())
-    case = tomllib.loads((out / "case.toml").read_text())
+    case = tomllib.loads(_case_file(out).read_text())
     kind = summary.get("kind")
     if kind == "conveyor":
         xdmf, label = out / "belt.xdmf", "belt"

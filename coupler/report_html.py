@@ -29,6 +29,13 @@ PICTURES = (
 )
 
 
+
+def _case_file(out):
+    """The case as run (every key written out) where the run wrote one, else its copy."""
+    used = out / "case_used.toml"
+    return used if used.is_file() else out / "case.toml"
+
+
 def _data_uri(path: Path) -> str:
     return "data:image/png;base64," + base64.b64encode(path.read_bytes()).decode("ascii")
 
@@ -134,7 +141,7 @@ def context(out: Path) -> dict:
     out = Path(out)
     s = json.loads((out / "summary.json").read_text())
     try:
-        case = tomllib.loads((out / "case.toml").read_text())
+        case = tomllib.loads(_case_file(out).read_text())
     except (OSError, tomllib.TOMLDecodeError):
         case = {}
     kind = s.get("kind", "")

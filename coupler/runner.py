@@ -13,7 +13,7 @@ from adapters import registry
 from adapters.interfaces import rayleigh_time
 
 from . import budget, run_report
-from .case import load_case
+from .case import load_case, used_case_text
 from .checkpoint import Checkpoints
 from .errors import CaseError, EngineError, UserError
 from .results import write_summary
@@ -34,7 +34,8 @@ def preflight(case: dict) -> list[str]:
     if os.sep in d["executable"] and not os.path.isabs(d["executable"]):
         # the engine starts in its own working folder: a relative path must not move with it
         d["executable"] = os.path.abspath(d["executable"])
-    lines = [f"time step {d['timestep']:.3g} s = {100 * frac:.1f} % of the Rayleigh time {t_r:.3g} s"]
+    lines = case.get("_fidelity_lines", []) + [
+        f"time step {d['timestep']:.3g} s = {100 * frac:.1f} % of the Rayleigh time {t_r:.3g} s"]
     scene = _scene(case)
     if scene.budget:  # sizes before anything is allocated
         est = scene.budget(case)
@@ -100,9 +101,10 @@ def run_case(case_dir: Path, out: Path | None = None, quiet: bool = False, resum
 def _run(case, checks, out, quiet, resume=None):
     summary = {"case": case["case"]["name"], "kind": case["case"]["kind"], "status": "running",
                "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "engines": engine_versions(case),
-               "checks": checks, "_out": str(out)}
+               "checks": checks, "fidelity": case.get("_fidelity"), "_out": str(out)}
     if resume is None:
         shutil.copy(case["_path"], out / "case.toml")
+        (out / "case_used.toml").write_text(used_case_text(case), encoding="utf-8")
     else:  # the same run, continued: its earlier entries stay, the resumption is recorded
         summary = {**_previous_summary(out), **summary, "started": _previous_summary(out).get("started")}
         summary.pop("error", None)

@@ -16,6 +16,16 @@ from .errors import CaseError
 REQUIRED = object()
 
 
+class _Auto:
+    """Placeholder of a key the run chooses (case.fidelity = 'auto'): coupler/fidelity.py."""
+
+    def __repr__(self):
+        return "auto"
+
+
+AUTO = _Auto()
+
+
 @dataclass(frozen=True)
 class Key:
     type: type | tuple  # float, int, str, bool, list
@@ -27,6 +37,7 @@ class Key:
     gt: float | None = None  # exclusive lower bound
     choices: tuple | None = None
     item: type | None = None  # element type of a list
+    auto: bool = False  # with case.fidelity = 'auto' and no value given, the run chooses it
 
     def allowed(self) -> str:
         t = {float: "a number (finite)", int: "an integer", str: "a string", bool: "true or false",
@@ -81,8 +92,10 @@ def _check_value(path, name, key: Key, value):
     return value
 
 
-def validate(path, data: dict, sections: dict[str, Section]) -> dict:
-    """Return a dict of sections with defaults filled in, or raise CaseError."""
+def validate(path, data: dict, sections: dict[str, Section], fidelity: str = "fixed") -> dict:
+    """Return a dict of sections with defaults filled in, or raise CaseError. With
+    ``fidelity == 'auto'`` a missing key marked ``auto`` gets the placeholder AUTO (the
+    scene's chooser replaces it, coupler/fidelity.py); otherwise its default applies."""
     out = {}
     for sname in data:
         if sname not in sections:
@@ -91,8 +104,9 @@ def validate(path, data: dict, sections: dict[str, Section]) -> dict:
     for sname, sec in sections.items():
         given = data.get(sname)
         if given is None:
-            if sec.required and any(k.default is REQUIRED for k in sec.keys.values()):
-                missing = next(k for k, v in sec.keys.items() if v.default is REQUIRED)
+            needed = [k for k, v in sec.keys.items() if v.default is REQUIRED and not (v.auto and fidelity == "auto")]
+            if sec.required and needed:
+                missing = needed[0]
                 raise CaseError(path, f"{sname}.{missing}", None, sec.keys[missing].allowed(),
                                 "no value (the section is missing)")
             given = {}
@@ -110,8 +124,11 @@ def validate(path, data: dict, sections: dict[str, Section]) -> dict:
             name = f"{sname}.{k}"
             if k in given:
                 vals[k] = _check_value(path, name, key, given[k])
+            elif key.auto and fidelity == "auto":
+                vals[k] = AUTO
             elif key.default is REQUIRED:
-                raise CaseError(path, name, None, key.allowed(), "no value (it is required)")
+                why = " with case.fidelity = 'fixed'; with 'auto' the run chooses it" if key.auto else ""
+                raise CaseError(path, name, None, key.allowed(), f"no value (it is required{why})")
             else:
                 vals[k] = copy.deepcopy(key.default)  # a list default must not be shared between cases
         out[sname] = vals
@@ -125,5 +142,7 @@ def reference(sections: dict[str, Section]) -> str:
         lines.append(f"[{sname}]  {sec.doc}")
         for k, key in sec.keys.items():
             d = "required" if key.default is REQUIRED else f"default {key.default!r}"
+            if key.auto:
+                d = f"chosen by the run with case.fidelity = 'auto'; {d} with 'fixed'"
             lines.append(f"  {k}: {key.doc} ({key.allowed()}; {d})")
     return "\n".join(lines)

@@ -25,6 +25,7 @@ class Scene:
     budget: Callable | None = None  # budget(case) -> coupler.budget.Estimate, before anything is allocated
     resumable: bool = False  # run(..., resume=checkpoint) continues a killed run (coupler/checkpoint.py)
     structure: Callable | None = None  # structure(case) -> (mesh, structure model): the FE side alone
+    choose: Callable | None = None  # choose(path, case, fidelity.Choices): the keys case.fidelity = 'auto' picks
 
 
 def registry() -> dict[str, Scene]:

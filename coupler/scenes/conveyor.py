@@ -17,6 +17,7 @@ report (conveyor_report.py): bearing loads, equilibrium, sag, profiles.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -34,7 +35,7 @@ from ..progress import Progress
 from ..schema import Key, Section
 from ..sections import COUPLING, DEM, OUTPUT, TRANSFER, check_seed, check_windows
 from ..timing import Timers
-from . import Scene
+from . import Scene, conveyor_fidelity
 from .common import ShellWallProblem, close_dem, history_reporter, loop_settings, make_dem, record_loop
 from .conveyor_report import TABLE1_KEYS, mid_sag, report
 
@@ -258,8 +259,8 @@ BELT = Section("Belt and idlers: a periodic cell of `spans` spans between three-
     "mass_per_area": Key(float, "belt mass per area (self-weight)", unit="kg/m^2", gt=0.0, max=200.0),
     "tension": Key(float, "belt pre-tension T (take-up force)", unit="N", gt=0.0),
     "speed": Key(float, "belt speed (surface velocity of the DEM wall)", unit="m/s", min=0.0, max=10.0),
-    "element_size": Key(float, "FE element size in the middle of the spans", unit="m", gt=0.0),
-    "idler_layer": Key(float, "length of the refined layer at each idler", unit="m", gt=0.0),
+    "element_size": Key(float, "FE element size in the middle of the spans", unit="m", gt=0.0, auto=True),
+    "idler_layer": Key(float, "length of the refined layer at each idler", unit="m", gt=0.0, auto=True),
     "cell_type": Key(str, "FE element type", default="quad9", choices=("triangle6", "quad9")),
     "roll_support": Key(str, "belt on a roll: 'radial' (roll pushes along its radius only, belt free "
                         "along the roll axis), 'friction' (held along the axis by Coulomb friction, "
@@ -273,7 +274,7 @@ BELT = Section("Belt and idlers: a periodic cell of `spans` spans between three-
           for k in ("E_L", "E_T", "G_LT", "G_13", "G_23", "nu_LT")})
 
 BULK = Section("The bulk material: monodisperse spheres filling the load cross-section.", {
-    "radius": Key(float, "particle radius", unit="m", gt=0.0, max=0.2),
+    "radius": Key(float, "particle radius", unit="m", gt=0.0, max=0.2, auto=True),
     "density": Key(float, "particle (solid) density", unit="kg/m^3", gt=0.0, max=30000.0),
     "bulk_density": Key(float, "bulk density the load cross-section is filled to", unit="kg/m^3", gt=0.0),
     "cross_section": Key(float, "load cross-section A (sets the particle count)", unit="m^2", gt=0.0),
@@ -287,10 +288,15 @@ BULK = Section("The bulk material: monodisperse spheres filling the load cross-s
     "seed": Key(int, "random seed of the insertion (a prime > 10000)", default=15485863, min=10001),
 })
 
+# The keys case.fidelity = 'auto' chooses (conveyor_fidelity.py) when the case leaves them out.
+AUTO_DEM = ("timestep", "settle_time", "average_time", "sample_interval", "target_error", "max_average_time")
 CONVEYOR_DEM = Section(DEM.doc, {
-    **DEM.keys,
-    "accelerate_time": Key(float, "time with the belt moving before the first window", unit="s", gt=0.0),
+    **{k: replace(v, auto=True) if k in AUTO_DEM else v for k, v in DEM.keys.items()},
+    "accelerate_time": Key(float, "time with the belt moving before the first window", unit="s", gt=0.0,
+                           auto=True),
 })
+CONVEYOR_COUPLING = Section(COUPLING.doc, {k: replace(v, auto=k in ("mode", "startup"))
+                                           for k, v in COUPLING.keys.items()})
 
 
 def estimate(case) -> budget.Estimate:
@@ -347,8 +353,8 @@ def _check_load(path, c):
 PLUGIN = Scene(kind="conveyor", doc="a troughed belt over three-roll idler stations, periodic cell",
                sections={"belt": BELT, "belt_section": belt_section.SECTION, "bulk": BULK, "dem": CONVEYOR_DEM,
                          "transfer": TRANSFER,
-                         "coupling": COUPLING, "output": OUTPUT},
+                         "coupling": CONVEYOR_COUPLING, "output": OUTPUT},
                run=run, resumable=True,
                structure=lambda case: (lambda bm, model: (bm.mesh, model))(*build_model(case)),
                check=check, particles=lambda case: case["bulk"],
-               budget=estimate)
+               budget=estimate, choose=lambda path, case, ch: conveyor_fidelity.choose(path, case, ch, build_model))

@@ -1,0 +1,96 @@
+"""case.fidelity = 'auto': the keys a case leaves out are chosen from the scene's physics.
+
+The schema marks the keys a scene can choose (``Key(auto=True)``); validation leaves the
+placeholder ``schema.AUTO`` where such a key is missing. The scene's chooser (its plug-in's
+``choose``) then runs its rules in order: each rule computes its value whether or not the
+key was given — a pinned key is kept and reported beside what the rule would have chosen —
+so ``summary.json`` and the log carry every choice with its reason, and a user can see
+where a pinned value departs from the rule.
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+from .schema import AUTO
+
+
+@dataclass
+class Choice:
+    key: str  # "section.key"
+    value: object  # what the run uses
+    reason: str
+    pinned: bool = False  # the case gave the value; ``rule`` is what the rule would have chosen
+    rule: object = None
+
+
+class Choices:
+    """What a chooser writes: ``set`` fills a missing key, or records a pinned one."""
+
+    def __init__(self, case: dict):
+        self.case, self.made = case, []
+
+    def _split(self, key):
+        section, name = key.split(".")
+        return self.case[section], name
+
+    def pending(self, key: str) -> bool:
+        sec, name = self._split(key)
+        return sec[name] is AUTO
+
+    def set(self, key: str, value, reason: str):
+        """Use ``value`` for ``key`` unless the case pinned it; returns the value in force."""
+        sec, name = self._split(key)
+        if sec[name] is AUTO:
+            sec[name] = value
+            self.made.append(Choice(key, value, reason))
+        else:
+            self.made.append(Choice(key, sec[name], reason, pinned=True, rule=value))
+        return sec[name]
+
+    def note(self, key: str, reason: str):
+        """A decision that sets no key (a check on the predicted answer)."""
+        self.made.append(Choice(key, None, reason))
+
+
+def auto_keys(case: dict) -> list[str]:
+    return [f"{s}.{k}" for s, sec in case.items() if isinstance(sec, dict) for k, v in sec.items() if v is AUTO]
+
+
+def resolve(path, case: dict, chooser) -> list[Choice]:
+    """Run the scene's chooser on a validated case with fidelity 'auto'. A scene without a
+    chooser declares no auto keys, so nothing is left to choose."""
+    if chooser is None:
+        left = auto_keys(case)
+        if left:  # a scene that marks keys auto must choose them: a programming error
+            raise RuntimeError(f"keys {left} are marked auto but the scene has no chooser")
+        return []
+    ch = Choices(case)
+    chooser(path, case, ch)
+    left = auto_keys(case)
+    if left:
+        raise RuntimeError(f"the scene's chooser left {left} unchosen")
+    return ch.made
+
+
+def summary_entry(setting: str, choices: list[Choice]) -> dict:
+    """summary['fidelity']: the setting, each choice, and the pinned keys beside their rule."""
+    return {"setting": setting, "choices": [asdict(c) for c in choices if not c.pinned],
+            "pinned": [asdict(c) for c in choices if c.pinned]}
+
+
+def lines(choices: list[Choice]) -> list[str]:
+    """One log line per choice (the pre-flight report)."""
+    out = []
+    for c in choices:
+        if c.pinned:
+            out.append(f"fidelity: {c.key} = {c.value!r} as pinned in the case (the rule: {_fmt(c.rule)}; "
+                       f"{c.reason})")
+        elif c.value is None:
+            out.append(f"fidelity: {c.key}: {c.reason}")
+        else:
+            out.append(f"fidelity: {c.key} = {_fmt(c.value)} chosen: {c.reason}")
+    return out
+
+
+def _fmt(v):
+    return f"{v:.4g}" if isinstance(v, float) else repr(v)

@@ -1,0 +1,167 @@
+"""What case.fidelity = 'auto' chooses for the conveyor scene, and why (coupler/fidelity.py).
+
+Each rule states the measurement it rests on; every rule runs even when the case pins
+its key, so the summary shows a pinned value beside the rule's. In dependency order:
+
+1. particle radius from the centre roll (the measured convergence of the loads in size);
+2. DEM time step from the Rayleigh time; 3. windows from the bed's transit time;
+4. mesh from the bending length; 5. the predicted sag — the FE belt under an analytic load before any DEM (the bulk's
+   weight over the trough by its depth under a level surface) — against the particle radius
+   (one-way or two-way) and against the linear shell's measured range (a refusal past it).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from adapters import shell_validity
+from adapters.interfaces import RAYLEIGH_LIMIT, rayleigh_time
+from meshes.facets import facets_from_mesh
+
+from .. import belt_section, transfer, trough_beam
+from ..errors import CaseError
+from .conveyor_report import mid_sag
+
+G = 9.81
+# README, "Accuracy against cost" (benchmarks/conveyor_cost.py): on the seed scene the
+# middle-station bearing loads agree within 2 % (the DEM's run-to-run scatter) and the sag
+# within 3 % from d = 20 mm to d = 32 mm, i.e. d / l_M = 0.063 ... 0.10 (l_M = 315 mm).
+DIAMETER_PER_CENTRE_ROLL = 0.10
+# A margin under the refusal limit (adapters/interfaces.py RAYLEIGH_LIMIT, docs/stability.md).
+TIMESTEP_SHARE_OF_LIMIT = 0.7
+# The DEM's run-to-run scatter of the bearing loads between beds is 1-2 % (README): a window
+# known tighter than that buys nothing a second bed would confirm.
+TARGET_ERROR = 0.02
+SAMPLES_PER_WINDOW = 50
+# benchmarks/mesh_convergence.py: with 20 elements per span and 16 across the width the
+# sag and the middle station's roll loads are within 0.25 % of a mesh four times finer
+# (docs/mesh_convergence.csv; 0.7 % at twice the size).
+ELEMENTS_PER_SPAN, ELEMENTS_ACROSS = 20, 16
+# Sag below one particle radius: three_idlers_quick (sag 12.7 mm, r = 16 mm) moved its
+# bearing loads by < 1 % from one-way to two-way, inside their standard errors
+# (benchmarks/two_way_cost.py); a belt that sags more than a radius reshapes the bed.
+ONE_WAY_SAG_PER_RADIUS = 1.0
+# The coupled start-up: two-way at 1.14 x the one-way wall time on three_idlers_quick,
+# bearing loads within their combined standard errors of the rigid start-up's.
+STARTUP_COST = 1.14
+
+
+def _round(x: float, digits: int = 2) -> float:
+    """Down to ``digits`` significant digits (a time step must not round up past a limit)."""
+    e = math.floor(math.log10(abs(x))) - digits + 1
+    return math.floor(x / 10**e) * 10**e
+
+
+def line_load(case) -> float:
+    """Weight of belt and bulk per metre of belt, N/m."""
+    b, m = case["belt"], case["bulk"]
+    return (b["mass_per_area"] * b["width"] + m["cross_section"] * m["bulk_density"]) * G
+
+
+def estimates(case) -> dict:
+    """Closed forms before any mesh: the string's sag q a^2 / (8 T) (tension alone) and the
+    bending length sqrt(D11 / N0) of the belt section."""
+    b = case["belt"]
+    q = line_load(case)
+    sec = belt_section.section_from_case(case["belt_section"], b, case.get("_path", "<case>"))
+    return {"string_m": trough_beam.string_sag(q, b["pitch"], b["tension"]),
+            "bending_length_m": sec.bending_length(b["tension"], b["width"]), "line_load_N_per_m": q}
+
+
+def analytic_load(mesh, case) -> np.ndarray:
+    """(N, 3) nodal forces of the bulk as a fluid at rest: the load cross-section filled to a
+    level surface, each facet carrying the weight of the bulk above it (consistent transfer).
+    It ignores the surcharge heap, so it puts more of the load on the wings than the DEM."""
+    b, m = case["belt"], case["bulk"]
+    fac = facets_from_mesh(mesh, "coarse")
+    z, area = fac.centroids()[:, 2], np.abs(fac.area_vectors()[:, 2])
+    volume = m["cross_section"] * b["pitch"] * b["spans"]
+    lo, hi = float(z.min()), float(z.max()) + volume / max(area.sum(), 1e-12)
+    for _ in range(60):  # bisection on the surface level: the bulk above the belt is the volume
+        zs = 0.5 * (lo + hi)
+        lo, hi = (zs, hi) if np.sum(area * np.clip(zs - z, 0.0, None)) < volume else (lo, zs)
+    f = np.zeros((len(z), 3))
+    f[:, 2] = -m["bulk_density"] * G * area * np.clip(0.5 * (lo + hi) - z, 0.0, None)
+    return transfer.nodal_forces(mesh, fac, f, method="consistent")
+
+
+def predicted_fe_sag(case, build_model) -> float:
+    """Mid-span sag of the FE belt under its weight and the analytic load, m."""
+    bm, model = build_model(case)
+    sol = model.solve(analytic_load(bm.mesh, case), self_weight=True)
+    return mid_sag(bm.mesh, sol.u, case["belt"]["pitch"])
+
+
+def choose(path, case, ch, build_model) -> None:
+    """``build_model(case) -> (BeltMesh, Structure)``: the scene's FE side, for the prediction."""
+    b, m, d = case["belt"], case["bulk"], case["dem"]
+    L = b["pitch"] * b["spans"]
+
+    r = ch.set("bulk.radius", round(DIAMETER_PER_CENTRE_ROLL * b["centre_roll"] / 2, 4),
+               f"particle diameter {DIAMETER_PER_CENTRE_ROLL:g} x the centre roll: on the seed scene the bearing "
+               "loads agree within 2 % and the sag within 3 % up to that size (README, accuracy against cost)")
+
+    t_r = rayleigh_time(r, m["density"], m["youngs_modulus"], m["poisson_ratio"])
+    dt = ch.set("dem.timestep", _round(TIMESTEP_SHARE_OF_LIMIT * RAYLEIGH_LIMIT * t_r),
+                f"{100 * TIMESTEP_SHARE_OF_LIMIT * RAYLEIGH_LIMIT:.0f} % of the Rayleigh time {t_r:.3g} s, "
+                f"a margin under the limit of {100 * RAYLEIGH_LIMIT:g} % (docs/stability.md)")
+
+    # The pour falls from a region about (solid volume) / (0.22 fill_width L) high.
+    fill_h = m["cross_section"] * m["bulk_density"] / m["density"] / (0.22 * m["fill_width"])
+    t_fall = math.sqrt(2 * (fill_h + 2 * r) / G)
+    ch.set("dem.settle_time", round(max(0.2, 2 * t_fall), 2),
+           f"twice the fall time {t_fall:.2f} s of the pour (height {fill_h:.2f} m); the steady-state test "
+           "discards windows still in the transient")
+    v = b["speed"]
+    transit = L / v if v > 0 else None
+    if transit:
+        ch.set("dem.accelerate_time", round(max(0.5, transit), 2),
+               f"one transit of the bed through the periodic cell (L/v = {transit:.2f} s), at least 0.5 s")
+        win = ch.set("dem.average_time", round(transit, 3),
+                     f"one transit L/v: a shorter window sees part of the bed's passing pattern only, and its "
+                     "standard error misses the variation between windows (measured on three_idlers_quick)")
+    else:
+        ch.set("dem.accelerate_time", 0.1, "the belt does not move: a short rest only")
+        win = ch.set("dem.average_time", 0.25, "a resting bed: the window averages contact noise only")
+    ch.set("dem.sample_interval", max(dt, _round(win / SAMPLES_PER_WINDOW)),
+           f"{SAMPLES_PER_WINDOW} samples per window (at least one time step)")
+    ch.set("dem.target_error", TARGET_ERROR,
+           f"windows end once every bearing load and the sag are known to {100 * TARGET_ERROR:g} % (1 sigma): "
+           "the DEM's run-to-run scatter between beds")
+    ch.set("dem.max_average_time", round(3 * d["average_time"], 3), "at most three windows' length")
+
+    h = ch.set("belt.element_size", round(min(b["pitch"] / ELEMENTS_PER_SPAN, b["width"] / ELEMENTS_ACROSS), 4),
+               f"{ELEMENTS_PER_SPAN} elements per span and {ELEMENTS_ACROSS} across: sag and roll loads within "
+               "0.25 % of a mesh four times finer (benchmarks/mesh_convergence.py)")
+    pred = estimates(case)
+    lam = pred["bending_length_m"]
+    ch.set("belt.idler_layer", round(min(max(lam, h / 2), 0.4 * b["pitch"]), 4),
+           f"the bending length sqrt(D11/N0) = {lam:.3f} m, the boundary layer where the belt bends over a roll "
+           "(resolved by 4 elements)")
+
+    sag = predicted_fe_sag(case, build_model)
+    limit = shell_validity.sag_ratio_limit(0.01, "idler")
+    if sag / b["pitch"] > limit:
+        raise CaseError(path, "belt.tension", b["tension"],
+                        f"a tension at which the belt sags less than {100 * limit:.1f} % of the pitch, the linear "
+                        f"shell's measured range (1 % error against the catenary, adapters/shell_validity.py)",
+                        f"a predicted sag of {1e3 * sag:.1f} mm = {100 * sag / b['pitch']:.1f} % of the pitch (the FE "
+                        "belt under the bulk's weight at rest); raise belt.tension or shorten belt.pitch, or set "
+                        "case.fidelity = 'fixed' to run and be stopped at the first iteration past the range")
+    ch.note("belt.tension", f"predicted mid-span sag {1e3 * sag:.1f} mm (FE under the bulk's weight at rest; string "
+            f"{1e3 * pred['string_m']:.1f} mm), {100 * sag / b['pitch']:.2f} % of the pitch; the linear shell holds "
+            f"to {100 * limit:.1f} %")
+    two_way = sag > ONE_WAY_SAG_PER_RADIUS * r
+    mode = ch.set("coupling.mode", "two-way" if two_way else "one-way",
+                  (f"the predicted sag ({1e3 * sag:.1f} mm) exceeds {ONE_WAY_SAG_PER_RADIUS:g} particle radius "
+                   f"({1e3 * r:.1f} mm): the belt's shape reshapes the bed" if two_way else
+                   f"the predicted sag ({1e3 * sag:.1f} mm) stays below {ONE_WAY_SAG_PER_RADIUS:g} particle "
+                   f"radius ({1e3 * r:.1f} mm): two-way moved the seed's bearing loads by < 1 % at 0.8 radius, "
+                   "inside their error bars (benchmarks/two_way_cost.py)"))
+    if mode == "two-way":
+        ch.set("coupling.startup", "coupled",
+               f"couple while the belt starts (time spent anyway): two-way at {STARTUP_COST:g} x the one-way cost, "
+               "loads within their error bars of the rigid start-up's (benchmarks/two_way_cost.py)")
+    else:
+        ch.set("coupling.startup", "rigid", "one-way: the wall stays as built")

@@ -1,0 +1,162 @@
+"""case.fidelity = 'auto': the keys a case leaves out are chosen from the scene's physics,
+each with its reason; pinned keys are kept; 'fixed' keeps the documented behaviour."""
+import json
+import math
+import re
+
+import pytest
+
+from adapters.interfaces import RAYLEIGH_LIMIT, rayleigh_time
+from conftest import ROOT, module_run
+from coupler.case import load_case
+from coupler.errors import CaseError
+from coupler.scenes import conveyor_fidelity
+from coupler.schema import AUTO, Key, Section, validate
+
+SEED = (ROOT / "cases" / "auto_seed" / "case.toml").read_text()
+
+
+def write(tmp_path, text, name="c"):
+    d = tmp_path / name
+    d.mkdir()
+    (d / "case.toml").write_text(text)
+    return d
+
+
+def with_keys(text, **keys):
+    """The case text with `section.key = value` lines set (added under the section if absent)."""
+    for dotted, value in keys.items():
+        section, key = dotted.split("__")
+        if re.search(rf"\n{key} = ", text):
+            text = re.sub(rf"\n{key} = [^\n]*", f"\n{key} = {value}", text, count=1)
+        else:
+            text = text.replace(f"[{section}]\n", f"[{section}]\n{key} = {value}\n", 1)
+    return text
+
+
+def choices(case):
+    return {c["key"]: c for c in case["_fidelity"]["choices"]}
+
+
+def test_schema_leaves_auto_keys_open_only_with_auto(tmp_path):
+    sec = {"s": Section("", {"a": Key(float, "a", auto=True), "b": Key(float, "b", default=2.0, auto=True)})}
+    got = validate("x.toml", {"s": {}}, sec, fidelity="auto")
+    assert got["s"]["a"] is AUTO and got["s"]["b"] is AUTO
+    assert validate("x.toml", {"s": {}}, sec | {"s": Section("", {"b": sec["s"].keys["b"]})}, "fixed")["s"]["b"] == 2.0
+    with pytest.raises(CaseError) as err:
+        validate("x.toml", {"s": {}}, sec, fidelity="fixed")
+    assert "s.a" in str(err.value) and "fidelity" in str(err.value)
+
+
+def test_seed_choices_and_their_reasons(tmp_path):
+    case = load_case(write(tmp_path, SEED))
+    ch = choices(case)
+    b, m, d = case["belt"], case["bulk"], case["dem"]
+    # every chosen key has a value in the case and a reason that names its source
+    for key, c in ch.items():
+        if c["value"] is not None:
+            s, k = key.split(".")
+            assert case[s][k] == c["value"] and c["reason"]
+    assert m["radius"] == pytest.approx(0.1 * b["centre_roll"] / 2, abs=1e-4)
+    t_r = rayleigh_time(m["radius"], m["density"], m["youngs_modulus"], m["poisson_ratio"])
+    assert d["timestep"] <= RAYLEIGH_LIMIT * t_r  # the margin: chosen under the refusal limit
+    assert d["timestep"] == pytest.approx(0.7 * RAYLEIGH_LIMIT * t_r, rel=0.1)
+    # windows of one transit of the periodic cell (2 m at 2 m/s), 50 samples each
+    assert d["average_time"] == pytest.approx(b["pitch"] * b["spans"] / b["speed"])
+    assert d["sample_interval"] == pytest.approx(d["average_time"] / 50, rel=0.05)
+    assert b["element_size"] == pytest.approx(min(b["pitch"] / 20, b["width"] / 16))
+    # the idler layer is the bending length sqrt(D11 / N0), N0 = T / B
+    from coupler.belt_section import section_from_case
+
+    sec = section_from_case(case["belt_section"], b)
+    assert b["idler_layer"] == pytest.approx(math.sqrt(sec.D11_neutral / (b["tension"] / b["width"])), rel=0.01)
+    # the string's q a^2 / (8 T) = 15.3 mm is below r = 15.8 mm: one-way (measured < 1 % two-way effect)
+    assert case["coupling"]["mode"] == "one-way" and "radius" in ch["coupling.mode"]["reason"]
+    assert case["_fidelity"]["setting"] == "auto" and case["_fidelity"]["pinned"] == []
+
+
+def test_low_tension_chooses_two_way_with_a_coupled_start(tmp_path):
+    case = load_case(write(tmp_path, with_keys(SEED, belt__tension="5.0e3")))
+    from coupler.scenes.conveyor import build_model
+
+    assert conveyor_fidelity.predicted_fe_sag(case, build_model) > case["bulk"]["radius"]
+    assert case["coupling"]["mode"] == "two-way" and case["coupling"]["startup"] == "coupled"
+
+
+def test_pinned_keys_are_kept_and_shown_beside_the_rule(tmp_path):
+    case = load_case(write(tmp_path, with_keys(SEED, bulk__radius="0.012", coupling__mode='"two-way"')))
+    assert case["bulk"]["radius"] == 0.012 and case["coupling"]["mode"] == "two-way"
+    pinned = {c["key"]: c for c in case["_fidelity"]["pinned"]}
+    assert pinned["bulk.radius"]["rule"] == pytest.approx(0.0158, abs=1e-4)
+    assert pinned["coupling.mode"]["value"] == "two-way"
+    # the later rules see the pinned radius: the time step follows r = 12 mm
+    m = case["bulk"]
+    t_r = rayleigh_time(0.012, m["density"], m["youngs_modulus"], m["poisson_ratio"])
+    assert case["dem"]["timestep"] == pytest.approx(0.7 * RAYLEIGH_LIMIT * t_r, rel=0.1)
+
+
+def test_a_belt_past_the_linear_range_is_refused_before_the_run(tmp_path):
+    # 1.5 m pitch at 1 kN: the run-time guard stopped this belt past 3.3 % of the pitch
+    # (tests/test_conveyor.py); the FE prediction under the bulk at rest refuses it before.
+    text = with_keys(SEED, belt__pitch="1.5", belt__tension="1.0e3")
+    with pytest.raises(CaseError) as err:
+        load_case(write(tmp_path, text))
+    msg = str(err.value)
+    assert "belt.tension" in msg and "linear" in msg and "fidelity" in msg
+    # 'fixed' runs it as written (the run-time guard stops it later): only the keys are missing
+    with pytest.raises(CaseError) as err:
+        load_case(write(tmp_path, with_keys(text, case__fidelity='"fixed"'), "f"))
+    assert "required with case.fidelity = 'fixed'" in str(err.value)
+
+
+def test_shipped_seed_cases_are_fixed_and_unchanged():
+    for name in ("three_idlers_quick", "three_idlers"):
+        case = load_case(ROOT / "cases" / name)
+        assert case["_fidelity"] == {"setting": "fixed", "choices": [], "pinned": []}
+        assert case["dem"]["target_error"] is None and case["coupling"]["startup"] == "rigid"
+
+
+@pytest.fixture(scope="module")
+def auto_run(tmp_path_factory):
+    return module_run(tmp_path_factory, ROOT / "cases" / "auto_seed", "auto_seed")
+
+
+def test_auto_run_records_its_choices(auto_run):
+    out, s = auto_run
+    assert s["status"] == "done"
+    keys = {c["key"] for c in s["fidelity"]["choices"]}
+    assert {"bulk.radius", "dem.timestep", "belt.element_size", "coupling.mode", "dem.target_error"} <= keys
+    assert any(line.startswith("fidelity: coupling.mode") for line in s["checks"])
+    # the windows ended on the chosen target error or at their longest, and the summary says which
+    assert s["history"][-1]["window"]["ended_by"] in ("target_error", "max_average_time")
+    se, f = s["bearing_loads_middle_station_se_N"], s["bearing_loads_middle_station_N"]
+    assert all(se[k] > 0 for k in ("Fr1a", "Fr2a"))
+    if s["history"][-1]["window"]["ended_by"] == "target_error":
+        assert all(se[k] <= 0.02 * abs(f[k]) * 1.0001 for k in ("Fr1a", "Fr1b", "Fr2a", "Fr2b"))
+    assert json.loads((out / "summary.json").read_text())["fidelity"]["setting"] == "auto"
+    # the results folder holds the case as run, which loads with every chosen value
+    used = load_case_file(out / "case_used.toml")
+    assert used["bulk"]["radius"] == next(c["value"] for c in s["fidelity"]["choices"] if c["key"] == "bulk.radius")
+    assert (out / "scene_oblique.png").is_file()  # the renderer reads the case as run
+
+
+def load_case_file(path):
+    import shutil
+    import tempfile
+    from pathlib import Path
+
+    d = Path(tempfile.mkdtemp())
+    shutil.copy(path, d / "case.toml")
+    return load_case(d)
+
+
+def test_case_used_repeats_the_run_settings(tmp_path):
+    from coupler.case import used_case_text
+
+    case = load_case(write(tmp_path, SEED))
+    again = load_case(write(tmp_path, used_case_text(case), "again"))
+    assert again["_fidelity"]["setting"] == "fixed"
+    for s, sec in case.items():
+        if not s.startswith("_"):
+            assert {k: v for k, v in sec.items() if k != "fidelity"} == \
+                {k: v for k, v in again[s].items() if k != "fidelity"}, s

@@ -17,6 +17,7 @@ from .case import load_case, used_case_text
 from .checkpoint import Checkpoints
 from .errors import CaseError, EngineError, UserError
 from .results import write_summary
+from .transfer_resolution import check as check_transfer_resolution
 from .run_folder import RunFolder
 from .sections import RAYLEIGH_LIMIT
 
@@ -41,6 +42,9 @@ def preflight(case: dict) -> list[str]:
         est = scene.budget(case)
         budget.check(case["_path"], case, est)
         lines += est.lines()
+    said = check_transfer_resolution(case)  # particle diameter / element size against the measured range
+    if said:
+        lines.append(said)
     _check_launcher_args(case["_path"], d)
     registry.dem_preflight(d["engine"], d["executable"], d["ranks"], f"dem.executable in {case['_path']}",
                            d["launcher"])

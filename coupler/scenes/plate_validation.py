@@ -84,7 +84,7 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False) -> None:
             problems[ct] = ShellWallProblem(case, meshes[ct], scene, timers, offset=h / 2, hint=f"{ct} ")
             walls[ct] = problems[ct].wall(None, "the undeformed plate")
     summary["element_types"] = {}
-    summary["warnings"] = []
+    summary.setdefault("warnings", [])  # the pre-flight may have warned already
     lines = {}  # deflection lines per element type, for the plots
     dem = make_dem(case, scene, out, prog)  # closed whatever happens from here on
     for pr in problems.values():

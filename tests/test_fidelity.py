@@ -70,17 +70,19 @@ def test_seed_choices_and_their_reasons(tmp_path):
 
     sec = section_from_case(case["belt_section"], b)
     assert b["idler_layer"] == pytest.approx(math.sqrt(sec.D11_neutral / (b["tension"] / b["width"])), rel=0.01)
-    # the string's q a^2 / (8 T) = 15.3 mm is below r = 15.8 mm: one-way (measured < 1 % two-way effect)
-    assert case["coupling"]["mode"] == "one-way" and "radius" in ch["coupling.mode"]["reason"]
+    # the predicted 12.1 mm is 0.77 r: two-way (one-way was measured 5 % off there), coupled start-up
+    assert case["coupling"]["mode"] == "two-way" and "radius" in ch["coupling.mode"]["reason"]
+    assert case["coupling"]["startup"] == "coupled"
     assert case["_fidelity"]["setting"] == "auto" and case["_fidelity"]["pinned"] == []
 
 
-def test_low_tension_chooses_two_way_with_a_coupled_start(tmp_path):
-    case = load_case(write(tmp_path, with_keys(SEED, belt__tension="5.0e3")))
+def test_a_taut_belt_runs_one_way(tmp_path):
+    # 60 kN: the predicted sag falls below 0.3 particle radius, where one-way is within 2 %
+    case = load_case(write(tmp_path, with_keys(SEED, belt__tension="6.0e4")))
     from coupler.scenes.conveyor import build_model
 
-    assert conveyor_fidelity.predicted_fe_sag(case, build_model) > case["bulk"]["radius"]
-    assert case["coupling"]["mode"] == "two-way" and case["coupling"]["startup"] == "coupled"
+    assert conveyor_fidelity.predicted_fe_sag(case, build_model) < 0.3 * case["bulk"]["radius"]
+    assert case["coupling"]["mode"] == "one-way" and case["coupling"]["startup"] == "rigid"
 
 
 def test_pinned_keys_are_kept_and_shown_beside_the_rule(tmp_path):

@@ -38,10 +38,11 @@ SAMPLES_PER_WINDOW = 50
 # sag and the middle station's roll loads are within 0.25 % of a mesh four times finer
 # (docs/mesh_convergence.csv; 0.7 % at twice the size).
 ELEMENTS_PER_SPAN, ELEMENTS_ACROSS = 20, 16
-# Sag below one particle radius: three_idlers_quick (sag 12.7 mm, r = 16 mm) moved its
-# bearing loads by < 1 % from one-way to two-way, inside their standard errors
-# (benchmarks/two_way_cost.py); a belt that sags more than a radius reshapes the bed.
-ONE_WAY_SAG_PER_RADIUS = 1.0
+# One-way only while the belt sags less than 0.3 particle radius: on the seed scene
+# (benchmarks/fidelity_geometries.py) one-way at a sag of 0.78 r was 5 % off the two-way
+# reference in the sag and the outer wing load Fr1a (Fr2a 0.8 %); an effect growing with the
+# sag stays inside the 2 % target below about 0.3 r.
+ONE_WAY_SAG_PER_RADIUS = 0.3
 # The coupled start-up: two-way at 1.14 x the one-way wall time on three_idlers_quick,
 # bearing loads within their combined standard errors of the rigid start-up's.
 STARTUP_COST = 1.14
@@ -50,7 +51,7 @@ STARTUP_COST = 1.14
 def _round(x: float, digits: int = 2) -> float:
     """Down to ``digits`` significant digits (a time step must not round up past a limit)."""
     e = math.floor(math.log10(abs(x))) - digits + 1
-    return math.floor(x / 10**e) * 10**e
+    return round(math.floor(x / 10**e) * 10**e, -e)
 
 
 def line_load(case) -> float:
@@ -155,10 +156,11 @@ def choose(path, case, ch, build_model) -> None:
     two_way = sag > ONE_WAY_SAG_PER_RADIUS * r
     mode = ch.set("coupling.mode", "two-way" if two_way else "one-way",
                   (f"the predicted sag ({1e3 * sag:.1f} mm) exceeds {ONE_WAY_SAG_PER_RADIUS:g} particle radius "
-                   f"({1e3 * r:.1f} mm): the belt's shape reshapes the bed" if two_way else
+                   f"({1e3 * r:.1f} mm): the belt's shape moves sag and loads (one-way was 5 % off the two-way "
+                   "reference at 0.78 radius, benchmarks/fidelity_geometries.py)" if two_way else
                    f"the predicted sag ({1e3 * sag:.1f} mm) stays below {ONE_WAY_SAG_PER_RADIUS:g} particle "
-                   f"radius ({1e3 * r:.1f} mm): two-way moved the seed's bearing loads by < 1 % at 0.8 radius, "
-                   "inside their error bars (benchmarks/two_way_cost.py)"))
+                   f"radius ({1e3 * r:.1f} mm): below it the belt's shape moves sag and loads by less than the 2 % "
+                   "target (one-way was 5 % off at 0.78 radius, benchmarks/fidelity_geometries.py)"))
     if mode == "two-way":
         ch.set("coupling.startup", "coupled",
                f"couple while the belt starts (time spent anyway): two-way at {STARTUP_COST:g} x the one-way cost, "

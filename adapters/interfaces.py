@@ -356,9 +356,13 @@ class DemEngine(Protocol):
     def close(self) -> None: ...
 
 
-# dt / Rayleigh time above which a Hertzian DEM run is not trusted (the usual rule of thumb
-# for granular DEM): the coupler refuses it before any engine starts; defined here once.
+# dt / Rayleigh time above which a Hertzian DEM run is not trusted: the coupler refuses it
+# before any engine starts; defined here once. Measured (benchmarks/stability/timestep.py,
+# docs/stability/timestep_limit.json): the seed's settled bed stops coming to rest at 0.4
+# (it keeps jittering), loses particles at 0.7; the limit is half of the first symptom.
 RAYLEIGH_LIMIT = 0.2
+RAYLEIGH_LIMIT_SOURCE = ("half the ratio at which the time-step map's settled bed stops coming to rest, 0.4 "
+                         "(benchmarks/stability/timestep.py, docs/stability.md)")
 
 
 def rayleigh_time(radius: float, density: float, youngs: float, poisson: float) -> float:

@@ -12,14 +12,14 @@ from pathlib import Path
 from adapters import registry
 from adapters.interfaces import rayleigh_time
 
-from . import budget, run_report
+from . import budget, run_report, swap_limits
 from .case import load_case, used_case_text
 from .checkpoint import Checkpoints
 from .errors import CaseError, EngineError, UserError
 from .results import write_summary
 from .transfer_resolution import check as check_transfer_resolution
 from .run_folder import RunFolder
-from .sections import RAYLEIGH_LIMIT
+from .sections import RAYLEIGH_LIMIT, RAYLEIGH_LIMIT_SOURCE
 
 
 def preflight(case: dict) -> list[str]:
@@ -30,13 +30,17 @@ def preflight(case: dict) -> list[str]:
     if frac > RAYLEIGH_LIMIT:
         raise CaseError(case["_path"], "dem.timestep", d["timestep"],
                         f"at most {RAYLEIGH_LIMIT:g} x the Rayleigh time {t_r:.3g} s, i.e. "
-                        f"<= {RAYLEIGH_LIMIT * t_r:.3g} s, for these particles",
+                        f"<= {RAYLEIGH_LIMIT * t_r:.3g} s, for these particles (the limit is "
+                        f"{RAYLEIGH_LIMIT_SOURCE})",
                         f"value {d['timestep']:g} s = {100 * frac:.0f} % of the Rayleigh time")
     if os.sep in d["executable"] and not os.path.isabs(d["executable"]):
         # the engine starts in its own working folder: a relative path must not move with it
         d["executable"] = os.path.abspath(d["executable"])
     lines = case.get("_fidelity_lines", []) + [
         f"time step {d['timestep']:.3g} s = {100 * frac:.1f} % of the Rayleigh time {t_r:.3g} s"]
+    said = swap_limits.check(case, p)  # one swap's kick against the measured bed: warned about
+    if said:
+        lines.append(said)
     scene = _scene(case)
     if scene.budget:  # sizes before anything is allocated
         est = scene.budget(case)

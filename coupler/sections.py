@@ -5,7 +5,7 @@ A scene adds its own sections (its geometry, its bulk material) in its plug-in
 """
 from __future__ import annotations
 
-from adapters.interfaces import RAYLEIGH_LIMIT
+from adapters.interfaces import RAYLEIGH_LIMIT, RAYLEIGH_LIMIT_SOURCE
 
 from .schema import Key, Section
 
@@ -26,7 +26,8 @@ def case_section(kinds) -> Section:
 
 DEM = Section("DEM run control.", {
     "engine": Key(str, "DEM engine", default="liggghts", choices=("liggghts",)),
-    "timestep": Key(float, f"DEM time step; must stay below {100 * RAYLEIGH_LIMIT:g} % of the Rayleigh time",
+    "timestep": Key(float, f"DEM time step; must stay below {100 * RAYLEIGH_LIMIT:g} % of the Rayleigh time: "
+                    f"{RAYLEIGH_LIMIT_SOURCE}",
                     unit="s", gt=0.0),
     "settle_time": Key(float, "time to let the poured bed settle before any averaging", unit="s", gt=0.0),
     "relax_time": Key(float, "time after each shape update before forces are sampled (each staged swap "
@@ -43,8 +44,10 @@ DEM = Section("DEM run control.", {
                          item=str, default=[]),
     "extra_commands": Key(list, "raw LIGGGHTS commands appended to the scene set-up (expert use)",
                           item=str, default=[]),
+    # max: one swap of 0.3 r threw particles out of the seed's settled bed (E = 10 MPa, the softest
+    # documented modulus); coupler/swap_limits.py warns earlier, per bulk (benchmarks/stability/swaps.py)
     "max_jump": Key(float, "largest mesh displacement per swap, as a fraction of the particle radius",
-                    default=0.1, gt=0.0, max=0.5),
+                    default=0.1, gt=0.0, max=0.25),
     "silence_timeout": Key(float, "stop with an error when the DEM engine prints nothing for this long "
                            "(a hung engine; LIGGGHTS prints thermo lines while it runs)", unit="s",
                            default=600.0, gt=0.0),

@@ -47,3 +47,9 @@ def open_bed(work: Path, sc: DemScene):
     dem = LiggghtsDEM(work, sc)
     dem.start(facets_from_mesh(mesh))
     return dem, mesh
+
+
+def report(head: str, row: dict, skip=()) -> None:
+    """One progress line of a run: `head`, then the row's numbers but those named in `skip`."""
+    print(f"  {head}: " + ", ".join(f"{k} {v:.3g}" for k, v in row.items() if isinstance(v, float) and k not in skip),
+          flush=True)

@@ -12,7 +12,7 @@ from pathlib import Path
 from adapters import registry
 from adapters.interfaces import rayleigh_time
 
-from . import budget, run_report, swap_limits
+from . import budget, overlap, run_report, swap_limits
 from .case import load_case, used_case_text
 from .checkpoint import Checkpoints
 from .errors import CaseError, EngineError, UserError
@@ -20,6 +20,9 @@ from .results import write_summary
 from .transfer_resolution import check as check_transfer_resolution
 from .run_folder import RunFolder
 from .sections import RAYLEIGH_LIMIT, RAYLEIGH_LIMIT_SOURCE
+
+
+WARNING = "WARNING: "  # a pre-flight line that is also a warning of the run
 
 
 def preflight(case: dict) -> list[str]:
@@ -38,6 +41,9 @@ def preflight(case: dict) -> list[str]:
         d["executable"] = os.path.abspath(d["executable"])
     lines = case.get("_fidelity_lines", []) + [
         f"time step {d['timestep']:.3g} s = {100 * frac:.1f} % of the Rayleigh time {t_r:.3g} s"]
+    said = overlap.check(case)  # a modulus so soft that the loads change: warned about, or refused
+    if said:
+        lines.append(said)
     said = swap_limits.check(case, p)  # one swap's kick against the measured bed: warned about
     if said:
         lines.append(said)
@@ -118,6 +124,11 @@ def _run(case, checks, out, quiet, resume=None):
         summary.pop("error", None)
         summary.setdefault("resumed", []).append({"at": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
                                                   "from_iteration": resume["loop"].iteration})
+    warned = [c[len(WARNING):] for c in checks if c.startswith(WARNING)]
+    if warned:  # the scenes append theirs
+        summary.setdefault("warnings", []).extend(w for w in warned if w not in summary.get("warnings", []))
+        if not quiet:
+            print("\n".join(WARNING + w for w in warned), flush=True)
     write_summary(out, summary)
     try:
         return _run_scene(case, out, summary, quiet, resume)

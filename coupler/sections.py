@@ -62,6 +62,10 @@ DEM = Section("DEM run control.", {
                             "dem.average_time)", unit="s", default=None, gt=0.0),
     "lost_fraction_limit": Key(float, "stop when more than this fraction of the particles is behind the "
                                "wall or has left the domain", default=0.001, gt=0.0, max=0.5),
+    # 1 % spilled takes 1 % off the carried load, the loads' bed-to-bed scatter (benchmarks/stability/overload.py)
+    "spill_fraction_limit": Key(float, "stop when more than this fraction of the poured particles has gone over the "
+                                "belt's edges (at the start-up, or falling off now): an overloaded belt carries less "
+                                "than the case asks", default=0.01, gt=0.0, max=1.0),
 })
 
 TRANSFER = Section("How DEM facet forces become FE nodal forces.", {

@@ -54,6 +54,11 @@ HISTORY_KEYS = {
     "behind_wall": "particles whose centre is more than r/2 behind the wall",
     "left_domain": "particles that left the domain since the wall started moving",
     "lost_fraction": "(behind_wall + left_domain) / particles on the wall at the start",
+    "spilled_at_start": "particles poured but gone before the loop began (inserted - on the wall at the start: "
+                        "the conveyor's bed slumping over the edges when its skirts drop)",
+    "outside_width": "particles in the domain whose centre is more than r beyond the wall's lateral edges "
+                     "(falling off the belt's edges)",
+    "spill_fraction": "(spilled_at_start + outside_width) / particles inserted",
     "u_scale_m": "max |u_fe| over nodes and components: the scale of residual_displacement (absolute "
                  "residual = residual_displacement x u_scale_m, what the divergence guard watches)",
     "window": "the averaging window: its length (s), what ended it ('fixed' length, the 'target_error' "
@@ -80,6 +85,7 @@ class LoopSettings:
     self_weight: bool = False  # structure's own weight in every solve
     surface_velocity: tuple | None = None  # m/s of the wall surface (belt speed)
     lost_fraction_limit: float | None = None  # stop above it; None = no guard
+    spill_fraction_limit: float | None = None  # stop when more spills over the belt's edges; None = no guard
     label: str = ""  # progress prefix (e.g. the element type)
     extra_window: float = 0.0  # s of DEM per iteration outside the loop's window (contact sampling)
     steady_signals: tuple = ("load",)  # series judged for a transient: 'load', 'kinetic_energy'
@@ -190,7 +196,8 @@ class FixedPointLoop:
                      "u_scale_m": float(np.abs(sol.u).max())}
             if self.lost_reference is not None:
                 with tm.phase("io"):
-                    entry.update(lost.count(dem.particles("check"), facets, self.lost_reference, s.radius))
+                    entry.update(lost.count(dem.particles("check"), facets, self.lost_reference, s.radius,
+                                            getattr(dem, "inserted", None)))
             entry.update(self.problem.observe(sol))
             history.append(entry)
             f_old = fn
@@ -390,6 +397,15 @@ class FixedPointLoop:
                 "'aitken'; a belt at very low tension may need more of dem.relax_time.")
 
     def _guard(self, entry):
+        spill = self.s.spill_fraction_limit
+        if spill is not None and entry.get("spill_fraction", 0.0) > spill:
+            # first: a spilling load also empties the domain, and the lost guard's advice is the wall's
+            raise StabilityError(
+                f"{entry['spilled_at_start'] + entry['outside_width']} particles have spilled over the belt's edges "
+                f"by iteration {entry['iteration']} ({entry['spilled_at_start']} at the start, "
+                f"{entry['outside_width']} falling now: {100 * entry['spill_fraction']:.2f} % of the load > "
+                f"dem.spill_fraction_limit = {100 * spill:g} %): the belt carries less than the case asks. Reduce "
+                "bulk.cross_section, pour it narrower (bulk.fill_width) or widen the belt (belt.width).")
         lim = self.s.lost_fraction_limit
         if lim is None or "lost_fraction" not in entry or entry["lost_fraction"] <= lim:
             return
@@ -397,7 +413,9 @@ class FixedPointLoop:
             f"{entry['behind_wall'] + entry['left_domain']} of {self.lost_reference} particles are behind "
             f"the wall or left the domain after iteration {entry['iteration']} "
             f"({100 * entry['lost_fraction']:.2f} % > dem.lost_fraction_limit = {100 * lim:g} %): reduce "
-            "dem.max_jump or dem.timestep, or lengthen dem.relax_time.")
+            "dem.max_jump or dem.timestep, or lengthen dem.relax_time."
+            + (f" {entry['outside_width']} particles are falling off the belt's edges now: those that left the domain "
+               "may be a load too large for the belt (bulk.cross_section)." if entry.get("outside_width") else ""))
 
 
 def _worst_relative_error(series: dict) -> tuple[float, str | None]:

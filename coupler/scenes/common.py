@@ -77,6 +77,7 @@ def loop_settings(case, radius, **extra) -> LoopSettings:
                         sample_interval=d["sample_interval"], relax_time=d["relax_time"],
                         swap_relax_time=d["relax_time"] / 4, max_jump=d["max_jump"], radius=radius,
                         mode=cp["mode"], lost_fraction_limit=d["lost_fraction_limit"],
+                        spill_fraction_limit=d["spill_fraction_limit"],
                         steady_wait_windows=d["steady_wait_windows"],
                         target_error=d["target_error"], max_average_time=d["max_average_time"],
                         # 'contact' samples the contacts over one more window per iteration

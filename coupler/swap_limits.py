@@ -13,7 +13,9 @@ r <= r_seed (conservative for smaller particles) and scaled with sqrt(r / r_seed
 
 The lifted flat plate is the worst case (every bottom contact gets the whole jump at once);
 a belt update moves most of the wall away from the bed, and the loop's steadiness test discards
-windows still in a transient. So both checks warn, not refuse; a one-way case never swaps.
+windows still in a transient. So both checks warn, not refuse — and a relax time shorter than
+the measured relaxation is only noted while that test is on (dem.steady_wait_windows > 0): it
+then costs at most a discarded window. A one-way case never swaps.
 """
 from __future__ import annotations
 
@@ -62,12 +64,18 @@ def check(case: dict, particles: dict) -> str | None:
                     f"beyond the measured margin of {MAX_JUMP:g} r (half of the {LOSING_JUMP:g} r that threw "
                     f"particles out of a settled bed in one swap); lower dem.max_jump to "
                     f"{MAX_JUMP * d['max_jump'] / j_eq:.2g} or less")
+    short = None
     if need is None or d["relax_time"] < need:
         how = (f"more than the {RECORD_S:g} s measured" if need is None else f"{need:.2g} s")
-        said.append(f"dem.relax_time = {d['relax_time']:g} s is shorter than the bed's measured relaxation after "
-                    f"one swap of dem.max_jump = {d['max_jump']:g} r into it ({how}: the load back within 1 % of "
-                    "the weight); lengthen dem.relax_time or lower dem.max_jump")
-    if not said:
-        return None
-    return ("WARNING: " + "; ".join(said) + f" ({SOURCE}: a flat bed lifted in one swap, the worst case of an "
-            "update)")
+        short = (f"dem.relax_time = {d['relax_time']:g} s is shorter than the bed's measured relaxation after "
+                 f"one swap of dem.max_jump = {d['max_jump']:g} r into it ({how}: the load back within 1 % of "
+                 "the weight); lengthen dem.relax_time or lower dem.max_jump")
+    where = f" ({SOURCE}: a flat bed lifted in one swap, the worst case of an update)"
+    if short and d.get("steady_wait_windows", 0) == 0:
+        said.append(short)  # nothing else would keep a relaxing bed out of the average
+    if said:
+        return "WARNING: " + "; ".join(said) + where
+    if short:  # the steadiness test discards windows still relaxing: at worst a window's cost
+        return (f"note: {short}; the steady-state test discards windows still relaxing (dem.steady_wait_windows = "
+                f"{d['steady_wait_windows']}){where}")
+    return None

@@ -139,12 +139,16 @@ def test_relax_time_warns_just_below_the_measured_relaxation_naming_the_key(fact
     # three_idlers_quick is the seed's bulk: 0.1 r is a measured point, 0.32 s
     assert need == pytest.approx(dict(swap_limits.RELAX_S)[0.1], rel=1e-9)
     case["dem"]["relax_time"] = factor * need
+    case["dem"]["steady_wait_windows"] = 2  # the steadiness test discards relaxing windows: a note
+    noted = swap_limits.check(case, p)
+    case["dem"]["steady_wait_windows"] = 0  # nothing else keeps a relaxing bed out of the average
     said = swap_limits.check(case, p)
     if factor < 1:
         assert said.startswith("WARNING: ") and "dem.relax_time" in said and f"{need:.2g} s" in said
         assert "kicks this bulk" not in said  # 0.1 r of the seed's bulk is inside the kick's margin
+        assert noted.startswith("note: ") and "dem.relax_time" in noted and "steady_wait_windows = 2" in noted
     else:
-        assert said is None
+        assert said is None and noted is None
     # and the run's pre-flight reports it (the check is wired in)
     lines = runner.preflight(case)
     assert any(x == said for x in lines) if said else not any("dem.relax_time" in x for x in lines)

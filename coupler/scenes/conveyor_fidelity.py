@@ -19,7 +19,7 @@ from adapters import shell_validity
 from adapters.interfaces import RAYLEIGH_LIMIT, rayleigh_time
 from meshes.facets import facets_from_mesh
 
-from .. import belt_section, transfer, trough_beam
+from .. import belt_section, swap_limits, transfer, trough_beam
 from ..errors import CaseError
 from .conveyor_report import mid_sag
 
@@ -107,6 +107,12 @@ def choose(path, case, ch, build_model) -> None:
     dt = ch.set("dem.timestep", _round(TIMESTEP_SHARE_OF_LIMIT * RAYLEIGH_LIMIT * t_r),
                 f"{100 * TIMESTEP_SHARE_OF_LIMIT * RAYLEIGH_LIMIT:.0f} % of the Rayleigh time {t_r:.3g} s, "
                 f"a margin under the limit of {100 * RAYLEIGH_LIMIT:g} % (docs/stability.md)")
+
+    scale = swap_limits.equivalent_jump(1.0, m["youngs_modulus"], m["density"])
+    ch.set("dem.max_jump", round(min(0.25, swap_limits.MAX_JUMP / scale), 3),
+           f"the measured swap margin: a jump of {swap_limits.MAX_JUMP:g} r of the seed's bulk (half of the "
+           f"{swap_limits.LOSING_JUMP:g} r that threw particles out of a settled bed), scaled to this bulk's "
+           "launch speed (coupler/swap_limits.py)")
 
     # The pour falls from a region about (solid volume) / (0.22 fill_width L) high.
     fill_h = m["cross_section"] * m["bulk_density"] / m["density"] / (0.22 * m["fill_width"])

@@ -96,8 +96,13 @@ def vector_p2_space(msh):
     return fem.VectorFunctionSpace(msh, ("Lagrange", 2), dim=3)
 
 
-def dg0_space(msh):
-    """Cellwise constant scalar space."""
+def dg0_space(msh, dim: int | None = None):
+    """Cellwise constant space: scalar, or blocked with ``dim`` components (cell averages of
+    several quantities in one assembly)."""
+    if dim is not None:
+        if NEW_API:
+            return fem.functionspace(msh, ("DG", 0, (dim,)))
+        return fem.VectorFunctionSpace(msh, ("DG", 0), dim=dim)
     if NEW_API:
         return fem.functionspace(msh, ("DG", 0))
     return fem.FunctionSpace(msh, ("DG", 0))

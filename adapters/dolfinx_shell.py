@@ -22,6 +22,8 @@ linearisation: ``docs/shell-theory.md``. Public API (SI units: m, N, Pa, kg)::
     model.section, model.material # the ShellSection used; the material/section passed in
     model.weight                 # (3,) total self-weight force vector [N]
     model.area_load(p)           # (N, 3) consistent nodal forces of a uniform traction p [Pa]
+    mf = model.membrane_forces(sol)  # MembraneForces per cell: centroid, N (N11, N22, N12) [N/m]
+                                 #   with the prestress, n_min / n_max principal, angle_min
 
 Energy per area: eps.A.eps + 2 eps.B.kappa + kappa.D.kappa + gamma.S.gamma (section
 stiffness about the mid-surface, :class:`~adapters.interfaces.ShellSection`), plus the
@@ -30,6 +32,7 @@ pre-tension's geometric stiffness and a small drilling penalty.
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 
 import numpy as np
 import ufl
@@ -42,13 +45,20 @@ from meshes.shell_mesh import ShellMesh
 from . import dolfinx_compat as compat
 from . import friction_supports
 from .interfaces import KAPPA_SHEAR, ShellMaterial, ShellSection, Support  # noqa: F401  (re-exported)
-from .interfaces import StructureSolution as ShellSolution
+from .interfaces import MembraneForces, StructureSolution
 
 Q_FULL = 4  # quadrature degree of membrane, bending, prestress and loads
 Q_REDUCED = 2  # transverse shear (3-point rule / 2x2 Gauss)
 # drilling penalty: exact for the theta_z mass (P2+B3: cubic^2; Q9: 3x3 Gauss is exact);
 # the 6-point degree-4 triangle rule leaves one zero-energy theta_z mode (docs/shell-theory.md)
 Q_DRILL = {"triangle6": 6, "quad9": 4}
+
+
+@dataclass
+class ShellSolution(StructureSolution):
+    """A solution of the linear shell; ``dofs`` is the full solution vector (global basis,
+    bubbles included), what stress recovery (``ShellModel.membrane_forces``) re-reads."""
+    dofs: np.ndarray | None = None
 
 
 def as_section(material_or_section) -> ShellSection:
@@ -194,6 +204,14 @@ class ShellModel:
             c.value[...] = m
         self.c_kd.value = float(self.c_kd.value) * sec.A[2, 2] / self.section.A[2, 2]  # drill x A66
         self.section = sec
+        self._condensed = None
+        self._assemble_and_factorise()
+
+    def update_tension(self, tension: float) -> None:
+        """Re-assemble and re-factorise with another pre-tension [N] (same mesh, section,
+        supports and width; the compiled forms are kept): a sweep over the take-up force."""
+        self.tension = float(tension)
+        self.c_N0.value = self.tension / self.width
         self._condensed = None
         self._assemble_and_factorise()
 
@@ -429,7 +447,53 @@ class ShellModel:
         rr = self._to_global(np.where(mask, r, 0.0))  # constraint forces only, back to x, y, z
         R[used], M[used] = rr[nd[used, :3]], rr[nd[used, 3:]]
         tm["reactions"] = time.perf_counter() - t0
-        return ShellSolution(u, R, M, th, tm)
+        return ShellSolution(u, R, M, th, tm, dofs=x)
+
+    # ------------------------------------------------------------------ stress recovery
+    def membrane_forces(self, solution: ShellSolution) -> MembraneForces:
+        """Membrane force resultants per cell [N/m] of a linear solution of this model.
+
+        What the linear model carries in its membrane: the pre-tension's prestress
+        N0 e1 (x) e1 (N0 = tension / width, in equilibrium with the dead take-up traction at
+        the belt ends, which is no load of the solve) plus the increment A eps + B kappa of
+        the solution (the section's membrane and coupling stiffness; kappa matters when
+        B != 0). Each cell's value is its average over the cell (the full quadrature rule);
+        principal values of the 2x2 tensor [[N11, N12], [N12, N22]] in the e1, e2 frame.
+        Left out, being beyond a linearisation about the pre-tensioned state: the
+        second-order stretching A eta of the sag (adapters/shell_nonlinear.py has it) and
+        the in-plane part N0 eps11 of the geometric stiffness that separates the nominal
+        from this 2nd Piola-Kirchhoff force (relative size N0 / A11 of the increment)."""
+        x = getattr(solution, "dofs", None)
+        if x is None or len(x) != self.n_dofs:
+            raise ValueError("membrane_forces needs a solution of this linear model's solve (it re-reads its dofs)")
+        if not hasattr(self, "_membrane"):
+            self._membrane = self._membrane_form()
+        form, W, z = self._membrane
+        z.x.array[:] = x
+        z.x.scatter_forward()
+        blocks = compat.cell_dofs(W.dofmap)[:, 0]
+        v = compat.assemble_vector(form).reshape(-1, 7)[blocks]  # per cell: int N, int x, area
+        area = v[:, 6]
+        N = v[:, :3] / area[:, None]
+        N[:, 0] += float(self.c_N0.value)
+        mean, half = 0.5 * (N[:, 0] + N[:, 1]), 0.5 * (N[:, 0] - N[:, 1])
+        r = np.hypot(half, N[:, 2])
+        return MembraneForces(centroid=v[:, 3:6] / area[:, None], area=area, N=N, prestress=float(self.c_N0.value),
+                              n_min=mean - r, n_max=mean + r,
+                              angle_min=0.5 * np.arctan2(-2.0 * N[:, 2], -(N[:, 0] - N[:, 1])))
+
+    def _membrane_form(self):
+        """(compiled form, its DG0 space, the Function it reads): per cell the integrals of
+        A eps + B kappa (3), of the position (3) and of 1, in one assembly."""
+        W = compat.dg0_space(self.msh, 7)
+        z = fem.Function(self.V)
+        u, th = ufl.split(z)
+        eps, kap = _strains(u, th, *self.frame)[:2]
+        N = ufl.dot(self.c_A, eps) + ufl.dot(self.c_B, kap)
+        X = ufl.SpatialCoordinate(self.msh)
+        w = ufl.TestFunction(W)
+        f = ufl.as_vector([N[0], N[1], N[2], X[0], X[1], X[2], 1.0])
+        return compat.form(ufl.dot(f, w) * self.dx_full), W, z
 
     def _apply_basis(self, a: np.ndarray, transpose: bool) -> np.ndarray:
         """Rotate the translation triples of direction-constrained nodes: T^T a or T a."""

@@ -204,6 +204,25 @@ class StructureSolution:
     friction: object = None  # friction supports: adapters.friction_supports.StickSlip (+ .nodes)
 
 
+@dataclass
+class MembraneForces:
+    """Membrane force resultants of a shell solution, one row per cell (cell averages), N/m,
+    tension positive, in the local frame: e1 = the belt axis on the surface, e2 = across
+    (e3 = normal). ``N`` includes the pre-tension's membrane force ``prestress`` in N11.
+    A shell structure returns it from ``membrane_forces(solution)``."""
+    centroid: np.ndarray  # (C, 3) cell centroids, m
+    area: np.ndarray  # (C,) cell areas, m^2
+    N: np.ndarray  # (C, 3) N11, N22, N12 [N/m]
+    prestress: float  # N0 = tension / width [N/m], part of N11
+    n_min: np.ndarray  # (C,) smaller principal membrane force [N/m]
+    n_max: np.ndarray  # (C,) larger principal membrane force [N/m]
+    angle_min: np.ndarray  # (C,) direction of n_min, angle from e1 towards e2 in (-pi/2, pi/2] [rad]
+
+    def worst(self) -> int:
+        """Row of the cell with the smallest principal membrane force."""
+        return int(np.argmin(self.n_min))
+
+
 class Structure(Protocol):
     """A linear structure, assembled once: nodal forces in, displacement and reactions out."""
     n_dofs: int

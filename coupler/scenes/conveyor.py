@@ -26,7 +26,7 @@ from adapters import registry, shell_validity
 from adapters.interfaces import DemMaterial, DemScene, Plane, Support, rayleigh_time
 from meshes.belt_geometry import belt_mesh, radial_direction
 
-from .. import analytic, belt_section, budget, uncertainty
+from .. import analytic, belt_section, budget, membrane_check, uncertainty
 from ..bearing_loads import bearing_loads
 from ..checkpoint import Checkpoints
 from ..coupling.fixed_point import FixedPointLoop
@@ -151,6 +151,7 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False, resume: dict 
                 f"the belt sags {100 * sag / a:.1f} % of the pitch, beyond the linear shell's measured range of "
                 f"{100 * LINEAR_SAG_RATIO:.1f} % (1 % error against the catenary, adapters/shell_validity.py): raise "
                 f"belt.tension (now {b['tension']:g} N) or shorten belt.pitch; the answer would be wrong by more")
+        membrane_check.check(model.membrane_forces(sol), b)  # strong compression along the belt stops the run
         return {"bearing_loads_middle_N": {k: loads[k] for k in TABLE1_KEYS}, "sag_mid_m": sag}
 
     problem = ShellWallProblem(case, mesh, scene, timers, offset=b["thickness"] / 2, observe=observe)
@@ -238,8 +239,13 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False, resume: dict 
     for w in res.warnings:
         warnings.append(w)
         prog.say("WARNING: " + w)
+    membrane = membrane_check.assess(model.membrane_forces(res.solution), b)
+    if membrane["verdict"] != "tension":
+        warnings.append(membrane_check.describe(membrane, b["tension"]))
+        prog.say("WARNING: " + warnings[-1])
     with timers.phase("io"):
         report(case, out, summary, bm, model, res, belt_only, parts, unc)
+    summary["metrics"]["membrane_forces"] = membrane  # smallest principal forces and where (N/m)
     summary["wall_time_s"] = timers.report()
 
 

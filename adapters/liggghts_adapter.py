@@ -26,6 +26,22 @@ _INSERTED = re.compile(r"^INFO: Particle insertion \S+: inserted (\d+) particle"
 _MESH_WALL = re.compile(r"^\s*fix\s+\S+\s+\S+\s+wall/gran\b.*\smesh\s")
 
 
+def facet_image_shift(points, centroids, box, periodic) -> np.ndarray:
+    """(C, 3) whole periods to add to each contact point so it lies on its own facet.
+
+    Across a periodic boundary LIGGGHTS meets a periodic image of a facet but reports the
+    contact point at the image (next to the particle) with the original facet's id: the
+    point then lies up to one period away from that facet. Along every periodic axis the
+    image nearest the facet's centroid is the facet's own, while facets are smaller than
+    half the period."""
+    shift = np.zeros_like(np.asarray(points, dtype=float))
+    for ax, per in enumerate(periodic):
+        if per:
+            period = float(box[ax][1] - box[ax][0])
+            shift[:, ax] = -period * np.round((points[:, ax] - centroids[:, ax]) / period)
+    return shift
+
+
 def _damaged(kind: str, path, exc) -> EngineError:
     return EngineError("LIGGGHTS", f"the {kind} dump {path} is damaged or truncated ({exc!r}); a full disk or a "
                        "killed run leaves such files. Free space and rerun the case.")
@@ -37,6 +53,7 @@ class LiggghtsDEM:
                  launcher: str = "mpirun", launcher_args: tuple = ()):
         self.workdir = Path(workdir)
         self.n_facets = 0  # facets of the current belt wall
+        self._centroids = np.zeros((0, 3))  # their centroids (periodic images of contacts)
         self.n_walls = 0  # belt STLs written so far
         self.scene = scene
         self.progress = progress
@@ -98,6 +115,7 @@ class LiggghtsDEM:
         write_stl(path, facets)
         write_facet_map(path.with_suffix(".facets.csv"), facets)
         self.n_facets = len(facets.vertices)
+        self._centroids = np.asarray(facets.vertices, dtype=float).mean(axis=1)
         return path.name
 
     def start(self, facets, surface_velocity=None):
@@ -209,7 +227,9 @@ class LiggghtsDEM:
 
         Same window and sampling as average_forces (samples at the multiples of the dump
         interval after the current step; the set-up step of the run is discarded). The compute
-        and the dump exist only during this window, so swap() works afterwards.
+        and the dump exist only during this window, so swap() works afterwards. In a periodic
+        box each point lies on its own facet (facet_image_shift) and its centre is moved with
+        it: the periodic image of the particle that touches that facet.
         """
         if not self._belt_wall_last:
             raise EngineError("LIGGGHTS", "compute wall/gran/local attaches to the last-defined mesh "
@@ -246,11 +266,13 @@ class LiggghtsDEM:
         on_wall = -rows[:, C["force_on_particle"]]
         totals = np.array([on_wall[sample == k].sum(axis=0) for k in range(len(snaps))]).reshape(-1, 3)
         m = len(snaps)
+        facet = rows[:, C["facet"]].astype(np.int64)
+        shift = facet_image_shift(rows[:, C["point"]], self._centroids[facet], self.scene.box, self.scene.periodic)
         self.parse_time += time.perf_counter() - t0
         return ContactSamples(
-            facet=rows[:, C["facet"]].astype(np.int64), point=rows[:, C["point"]].copy(),
+            facet=facet, point=rows[:, C["point"]] + shift,
             force=on_wall / m, sample=sample, particle=rows[:, C["particle"]].astype(np.int64),
-            centre=rows[:, C["centre"]].copy(), overlap=rows[:, C["overlap"]].copy(),
+            centre=rows[:, C["centre"]] + shift, overlap=rows[:, C["overlap"]].copy(),
             totals=totals, std_total=totals.std(axis=0), steps=np.array([s.step for s in snaps]),
             n_samples=m, window=n * self.scene.timestep)
 

@@ -5,8 +5,8 @@ docs/stability/particle_element.csv and docs/stability/particle_element_limit.js
 the d/h over which the beam validation's max-deflection error against the uniform pressure stayed
 below 1 % for every bed and both element types. Outside it a run is warned about (untested, or
 measured worse); beyond a measured d/h whose worst error exceeded 3 % it would be refused (none
-did: the worst measured was 2.5 %). 'contact' stayed above 1 % at every measured d/h in the
-two-way runs, so every 'contact' run is warned about.
+did: the main bed's worst was 1.4 %). A method measured within 1 % at no d/h (GOOD None) is warned
+about at every d/h.
 """
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ from .errors import CaseError
 THRESHOLD = 0.01  # the beam validation's accuracy the range keeps to
 REFUSE_FACTOR = 3.0  # a measured worst error beyond this many times THRESHOLD refuses instead of warning
 # transfer.method -> (lowest, highest) d/h measured inside THRESHOLD (docs/stability/particle_element_limit.json)
-GOOD = {"paper": (0.3, 3.0), "consistent": (0.075, 3.0), "contact": None}
+GOOD = {"paper": (0.3, 3.0), "consistent": (0.075, 3.0), "contact": (0.075, 3.0)}
 MEASURED = (0.075, 3.0)  # the d/h the map covered (particle radius 7.5 mm)
 # transfer.method -> (refuse at or below, at or above): measured d/h whose worst error passed REFUSE_FACTOR x THRESHOLD
 REFUSE = {"paper": (None, None), "consistent": (None, None), "contact": (None, None)}

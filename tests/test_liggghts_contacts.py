@@ -1,14 +1,16 @@
 """Particle-belt contacts from the real LIGGGHTS 3.8 binary (compute wall/gran/local +
 dump local): on a settled bed they carry the same load as the mesh's per-triangle forces,
-lie on the belt, map to nodal forces without losing force, and leave the belt swappable."""
+lie on the belt, map to nodal forces without losing force, and leave the belt swappable; in a
+periodic box a contact with a periodic image of a facet comes back on the facet itself."""
 import numpy as np
 import pytest
 
 from adapters import liggghts_scripts as S
-from adapters.liggghts_adapter import LiggghtsDEM
+from adapters.liggghts_adapter import LiggghtsDEM, facet_image_shift
 from adapters.liggghts_dump_local import read_local_dump
 from adapters.interfaces import DemMaterial, DemScene, Plane
 from coupler.transfer import Contacts, nodal_forces
+from coupler.transfer.contact import reference_coords
 from meshes.facets import facets_from_mesh
 from meshes.plate_geometry import plate_mesh
 
@@ -93,3 +95,69 @@ def test_read_local_dump_empty_and_several_snapshots(tmp_path):
     p.write_text(head.format(s=20, n=3) + "1 2\n")
     with pytest.raises(ValueError):
         read_local_dump(p)
+
+
+def test_facet_image_shift_moves_points_by_whole_periods_to_their_facet():
+    box = np.array([[0.0, 0.4], [-0.1, 0.1], [-0.05, 0.2]])
+    # reported point, centroid of its facet (facets 0.02 m: far below half of either period)
+    p = np.array([[0.001, 0.0, 0.01],    # facet across the x seam: +0.4
+                  [0.399, 0.095, 0.0],   # facet across both seams: -0.4 in x, -0.2 in y
+                  [0.2, 0.0, 0.0],       # own facet: no shift
+                  [0.1, 0.0, 0.19]])     # z is not periodic: never shifted
+    c = np.array([[0.39, 0.0, 0.0], [0.01, -0.09, 0.0], [0.21, 0.01, 0.0], [0.1, 0.0, -0.04]])
+    got = facet_image_shift(p, c, box, (True, True, False))
+    assert np.array_equal(got, [[0.4, 0, 0], [-0.4, -0.2, 0], [0, 0, 0], [0, 0, 0]])
+    assert np.array_equal(facet_image_shift(p, c, box, (False, False, False)), np.zeros((4, 3)))
+
+
+def test_contacts_across_the_periodic_seam_lie_on_their_facets(tmp_path):
+    """A plate bent into a ridge over the periodic x seam (as the deformed two-way plate is, on its
+    supports), with particles on the ridge: LIGGGHTS meets the facet on the far side of the seam
+    through its periodic image and reports the point beside the particle, a period away from that
+    facet (shape functions extrapolated to xi ~ -15 if used as is)."""
+    L, W, slope = 0.2, 0.1, 0.1
+    mesh = plate_mesh(L, W, 0.025, "quad9")  # x = L / 2 is an element edge: the wall is exactly the V
+    mesh.nodes[:, 2] = slope * np.abs(mesh.nodes[:, 0] - L / 2)
+    fac = facets_from_mesh(mesh, "coarse")
+    top = slope * L / 2
+    # Centres 0.3 mm either side of the ridge: inside the wedge (half-width R sin(atan(slope)) = 0.6 mm)
+    # where the ridge line is the closest point of both facets; 10 um overlap, a row along y.
+    xs = [0.0003, L - 0.0003] * 2
+    atoms = [f"create_atoms 1 single {x:.9g} {0.01 + 0.025 * i:.9g} {top + R - 1e-5:.9g} units box"
+             for i, x in enumerate(xs)] + [f"set atom * diameter {2 * R}", "set atom * density 2650"]
+    mat = DemMaterial(R, 2650.0, 5e7, 0.25, 0.4, 0.5, 0.0)
+    sc = DemScene(np.array([[0.0, L], [0.0, W], [-0.02, 0.1]]), mat, 4e-5, periodic=(True, True, False),
+                  native_commands=atoms)
+    dem = LiggghtsDEM(tmp_path, sc)
+    try:
+        dem.start(fac)
+        dem.advance(0.002, "touch")
+        cs = dem.average_contacts(0.004, 0.002)
+    finally:
+        dem.close()
+    assert len(cs.facet) == cs.n_samples * len(xs)  # every particle touches the ridge once in each sample
+    # Each point on its own facet: barycentric coordinates in [0, 1] and on its plane (round-off of
+    # the dump's 12 digits: 1e-9 of the 0.2 m plate) ...
+    v = fac.vertices[cs.facet]
+    e1, e2, d = v[:, 1] - v[:, 0], v[:, 2] - v[:, 0], cs.point - v[:, 0]
+    n = np.cross(e1, e2)
+    n /= np.linalg.norm(n, axis=1)[:, None]
+    assert np.abs(np.einsum("nd,nd->n", d, n)).max() < 1e-9
+    bary = np.array([np.linalg.lstsq(np.stack([a, b], 1), r, rcond=None)[0] for a, b, r in zip(e1, e2, d)])
+    assert bary.min() > -1e-9 and (bary.sum(axis=1)).max() < 1 + 1e-9
+    # ... inside its element: quad9 reference coordinates within [-1, 1].
+    assert np.abs(reference_coords(mesh, fac, cs.facet, cs.point)).max() < 1 + 1e-9
+    # Some contacts were made through the seam (LIGGGHTS 3.8: those right of it, on the facet left
+    # of it): their centre is the particle's image one period away, beside the point (both moved
+    # together). The particles move by a few um in these 6 ms: 10 um of tolerance.
+    across = (cs.centre[:, 0] < 0.0) | (cs.centre[:, 0] > L)
+    assert across.sum() >= cs.n_samples
+    assert np.allclose(cs.centre[across, 0], L + 0.0003, atol=1e-5)
+    assert np.abs(cs.centre - cs.point)[:, :2].max() < R
+    # The ridge is an element edge, every contact lies on it: all the load goes to the nodes on the
+    # seam (x = 0 or L), none is extrapolated onto interior nodes.
+    f_nodes = nodal_forces(mesh, fac, method="contact", contacts=Contacts(cs.facet, cs.point, cs.force))
+    seam = np.isclose(mesh.nodes[:, 0], 0.0) | np.isclose(mesh.nodes[:, 0], L)
+    total = np.linalg.norm(cs.force.sum(axis=0))
+    assert total > 0 and np.abs(f_nodes[~seam]).max() < 1e-9 * total
+    assert np.allclose(f_nodes.sum(axis=0), cs.force.sum(axis=0), rtol=1e-12, atol=1e-12 * total)

@@ -45,7 +45,7 @@ def _plate(d_over_h, method="paper"):
     return case
 
 
-@pytest.mark.parametrize("method", ["paper", "consistent"])
+@pytest.mark.parametrize("method", ["paper", "consistent", "contact"])
 @pytest.mark.parametrize("end", [0, 1])
 def test_the_rule_fires_just_outside_and_not_inside(method, end):
     edge = tr.GOOD[method][end]
@@ -76,12 +76,14 @@ def test_the_belt_and_the_rig_name_their_own_keys():
     assert said.startswith("WARNING: ") and "gravel.diameters" in said and "rig.element_size" in said
 
 
-def test_contact_with_no_measured_range_is_warned_about_everywhere():
-    # measured: 'contact' passed 1 % on some bed at every d/h of the two-way runs (docs/stability.md)
-    assert tr.GOOD["contact"] is None
+def test_a_method_with_no_measured_range_is_warned_about_everywhere(monkeypatch):
+    # No method is measured so now ('contact' was, before its periodic-image contacts were mapped
+    # back onto their facets): the branch is exercised on a pretended map result.
+    monkeypatch.setitem(tr.GOOD, "contact", None)
     for dh in (tr.MEASURED[0], 1.0, tr.MEASURED[1]):
         said = tr.check(_plate(dh, "contact"))
         assert said.startswith("WARNING: ") and "transfer.method = 'contact'" in said and "docs/stability.md" in said
+        assert "at no measured d/h" in said
 
 
 def test_a_measured_bad_d_over_h_is_refused_naming_the_keys(monkeypatch):

@@ -151,3 +151,24 @@ def test_a_load_that_spilled_while_the_bed_slumped_stops_at_the_first_window():
     res, _ = run_loop(SpillingDem(0, inserted=101), K, max_iterations=1, lost_reference=100,
                       spill_fraction_limit=0.01)
     assert res.history[0]["spilled_at_start"] == 1
+
+
+def test_particles_in_a_steep_troughs_valley_are_not_behind_the_wall():
+    """Regression: on the undeformed 45 deg belt of benchmarks/fidelity_geometries.py ('steep'),
+    particles resting in the valley at the roll gap (these positions, from a run that stopped on
+    them) counted as behind the wall while the nearest facet was looked up in plan."""
+    from meshes.belt_geometry import belt_mesh
+    from meshes.facets import facets_from_mesh
+
+    t, r = 0.021, 0.0126  # the ST2500 belt's thickness, the run's particle radius
+    bm = belt_mesh(0.8, 1.5, 2, 45.0, 0.315, gap=0.01, h=0.05, layer=0.1)
+    fac = facets_from_mesh(bm.mesh, "coarse", offset=t / 2)
+    valley = np.array([[0.309919, -0.16834, 0.0383039], [0.581769, -0.169277, 0.0390265], [1.28148, -0.168753, 0.038814],
+                       [2.5974, -0.16935, 0.0394644], [0.783878, 0.168925, 0.0388056], [2.83269, 0.169144, 0.0391788]])
+    n = len(valley)
+    on = lost.count(Particles(np.arange(n), valley, np.zeros((n, 3)), np.full(n, r)), fac, n, r)
+    assert on["behind_wall"] == 0
+    # the same particles well under the belt (a radius below its underside) are behind it
+    under = valley - [0.0, 0.0, 4 * r + t]
+    below = lost.count(Particles(np.arange(n), under, np.zeros((n, 3)), np.full(n, r)), fac, n, r)
+    assert below["behind_wall"] == n

@@ -20,7 +20,7 @@ LATERAL = 1  # the axis across the belt (x runs along it in every scene)
 
 
 def count(particles, facets, reference: int, radius: float, inserted: int | None = None) -> dict:
-    """Particles whose centre is more than radius/2 behind the nearest facet (within the
+    """Particles whose centre is more than radius/2 behind the nearest facet (3D; within the
     wall's horizontal extent), the deficit against `reference` (left the domain), the
     particles more than a radius beyond the wall's lateral extent (spilled over its edges),
     and with `inserted` (all the DEM poured) those already gone when the loop began."""
@@ -33,7 +33,10 @@ def count(particles, facets, reference: int, radius: float, inserted: int | None
         c, n = facets.centroids(), facets.normals()
         lo = facets.vertices[:, :, :2].reshape(-1, 2).min(axis=0)
         hi = facets.vertices[:, :, :2].reshape(-1, 2).max(axis=0)
-        _, idx = cKDTree(c[:, :2]).query(p[:, :2])
+        # The nearest facet in 3D, not in plan: over a steep trough's crease (45 deg) the nearest
+        # centroid in plan can be a wing facet whose plane passes above a particle lying in the
+        # valley, which then counted as behind the wall on an undeformed belt.
+        _, idx = cKDTree(c).query(p)
         signed = np.einsum("ij,ij->i", p - c[idx], n[idx])
         inside = np.all((p[:, :2] >= lo) & (p[:, :2] <= hi), axis=1)
         behind = int(np.count_nonzero(inside & (signed < -0.5 * radius)))

@@ -5,6 +5,7 @@ and tension (all with the seed's ST2500 section and bulk).
 Per geometry, one case text with the physics only (coupler/scenes/conveyor_fidelity.py
 chooses the rest) is run
   auto        as written (fidelity 'auto');
+  auto one-way  the same with coupling.mode pinned to one-way: what the one-way rule rests on;
   coarse      fixed: one-way, particle d = 0.16 l_M, 0.25 s windows;
   medium      fixed: two-way (rigid start-up), d = 0.10 l_M, 0.25 s windows;
   reference   fixed: two-way (rigid start-up), d = 0.08 l_M, windows of one bed transit;
@@ -27,7 +28,7 @@ GEOMETRIES = {
     "seed": (0.8, 1.0, 30.0, 0.315, 2.0, 10.0e3, 0.07),
     "wide": (1.0, 1.2, 35.0, 0.38, 3.0, 20.0e3, 0.11),
     "narrow": (0.65, 0.8, 20.0, 0.25, 1.5, 6.0e3, 0.035),
-    "steep": (0.8, 1.5, 45.0, 0.315, 4.0, 30.0e3, 0.08),
+    "steep": (0.8, 1.5, 45.0, 0.315, 4.0, 30.0e3, 0.06),  # 0.59 of its DIN capacity
 }
 KEYS = ("Fr1a", "Fr2a")
 
@@ -94,8 +95,8 @@ max_jump = 0.2
     return text
 
 
-VARIANTS = (("auto", None), ("coarse", (0.16, "one-way", 0.25)), ("medium", (0.10, "two-way", 0.25)),
-            ("reference", (0.08, "two-way", None)))
+VARIANTS = (("auto", None), ("auto one-way", "one-way"), ("coarse", (0.16, "one-way", 0.25)),
+            ("medium", (0.10, "two-way", 0.25)), ("reference", (0.08, "two-way", None)))
 
 
 def measure(out):
@@ -103,8 +104,11 @@ def measure(out):
     for gname, geo in GEOMETRIES.items():
         text = physics(*geo)
         for label, fx in VARIANTS:
-            t = text if fx is None else fixed(text, geo, fx[0], fx[1], fx[2])
-            s, wall = run_or_reuse(out / gname / label, t, "--reuse" in sys.argv)
+            if fx is None or isinstance(fx, str):  # auto, or auto with the coupling mode pinned
+                t = text if fx is None else text.replace("[coupling]\n", f'[coupling]\nmode = "{fx}"\n')
+            else:
+                t = fixed(text, geo, fx[0], fx[1], fx[2])
+            s, wall = run_or_reuse(out / gname / label.replace(" ", "_"), t, "--reuse" in sys.argv)
             if s is None:
                 print(f"{gname} {label}: failed")
                 continue
@@ -150,12 +154,13 @@ def errors(rows):
 def plot(png, rows):
     plt = pyplot()
     fig, axes = plt.subplots(1, 3, figsize=(14, 4.4))
-    marks = {"auto": ("*", 14), "coarse": ("v", 7), "medium": ("s", 7), "reference": ("o", 7)}
+    marks = {"auto": ("*", 14), "auto one-way": ("P", 9), "coarse": ("v", 7), "medium": ("s", 7),
+             "reference": ("o", 7)}
     colours = dict(zip(GEOMETRIES, ("C0", "C1", "C2", "C3")))
     for ax, (k, title) in zip(axes, (("Fr2a", "centre roll Fr2a"), ("Fr1a", "outer wing Fr1a"),
                                       ("sag_mm", "mid-span sag"))):
         for g in GEOMETRIES:
-            pts = sorted((r for r in rows if r["geometry"] == g and r["variant"] != "auto"
+            pts = sorted((r for r in rows if r["geometry"] == g and not r["variant"].startswith("auto")
                           and r.get(f"{k}_error") is not None), key=lambda r: r["wall_time_s"])
             ax.plot([r["wall_time_s"] for r in pts], [100 * r[f"{k}_error"] for r in pts], "-", color=colours[g],
                     alpha=0.5)
@@ -171,8 +176,8 @@ def plot(png, rows):
         ax.set_title(title)
         ax.grid(alpha=0.3)
     axes[0].legend(title="geometry (star = auto)", fontsize=8)
-    fig.suptitle("fidelity 'auto' (stars) against fixed settings: coarse one-way (v), medium two-way (square), "
-                 "reference (o)", fontsize=10)
+    fig.suptitle("fidelity 'auto' (stars; plus: auto's settings run one-way) against fixed settings: coarse one-way "
+                 "(v), medium two-way (square), reference (o)", fontsize=10)
     fig.tight_layout()
     fig.savefig(png, dpi=110)
     plt.close(fig)

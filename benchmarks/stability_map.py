@@ -5,11 +5,11 @@ Each map is a module of benchmarks/stability/ with
   measure(work)      runs the sweep in the scratch folder `work`, returns rows (dicts)
   plot(png, rows)    draws the chart from the rows (also from the CSV: --replot)
   limit(rows)        the edge chosen from the rows: a dict printed and written beside the CSV
-The rows go to docs/stability/NAME.csv, the edge to docs/stability/NAME_limit.json and the
-chart to docs/img/stability_NAME.png; docs/stability.md shows them and says which limit of
+The rows go to docs/stability/<name>.csv, the edge to docs/stability/<name>_limit.json and the
+chart to docs/img/stability_<name>.png; docs/stability.md shows them and says which limit of
 the tool each one sets.
 
-    .venv/bin/python benchmarks/stability_map.py                 every map (about 40 min on 2 cores)
+    .venv/bin/python benchmarks/stability_map.py                 every map (about 60 min of engine time on 2 cores)
     .venv/bin/python benchmarks/stability_map.py timestep swaps  some of them
     .venv/bin/python benchmarks/stability_map.py --replot        charts from the CSVs only
 """

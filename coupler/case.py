@@ -5,6 +5,7 @@ All quantities are SI (m, s, kg, N, Pa); each key's unit is in its description
 """
 from __future__ import annotations
 
+import json
 import tomllib
 from pathlib import Path
 
@@ -49,7 +50,11 @@ def load_case(case_dir) -> dict:
     setting = (data.get("case") or {}).get("fidelity", "auto")
     case = validate(path, data, sections(kind), fidelity=setting if setting in ("auto", "fixed") else "fixed")
     # Choices first: the scene's rules tying keys together then see the values the run uses.
-    choices = fidelity.resolve(path, case, scenes[kind].choose) if setting == "auto" else []
+    choices = []
+    if setting == "auto":
+        if scenes[kind].precheck:
+            scenes[kind].precheck(path, case)
+        choices = fidelity.resolve(path, case, scenes[kind].choose)
     if scenes[kind].check:
         scenes[kind].check(path, case)
     _check_dem(path, case)
@@ -83,7 +88,7 @@ def used_case_text(case: dict) -> str:
         if isinstance(v, bool):
             return "true" if v else "false"
         if isinstance(v, str):
-            return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+            return json.dumps(v)  # JSON string escapes are TOML basic-string escapes (control characters too)
         if isinstance(v, float):
             return repr(v)
         if isinstance(v, list):

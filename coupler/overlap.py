@@ -11,7 +11,8 @@ which depends on the modulus only through p / E. The constant c (wall area per b
 contact over r^2; 4 for a square bottom layer) is calibrated against the mean wall overlap
 of a DEM bed of the same bulk on a flat plate, and the limit is the estimate for the reduced
 seed conveyor at the softest modulus whose bearing loads still agree with a stiff run's
-within two combined standard errors (benchmarks/stability/stiffness.py,
+within 2.5 combined errors — both windows' standard errors and both runs' bed-to-bed scatter
+(benchmarks/stability/stiffness.py,
 docs/stability/stiffness_limit.json).
 """
 from __future__ import annotations

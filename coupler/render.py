@@ -23,6 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .results import case_file_as_run
+
 # Roll diameter drawn for the conveyor: the model has none (a roll acts on the belt along
 # its generatrix), so the picture takes a DIN 15207 size for B = 800 mm belts.
 ROLL_DIAMETER_DRAWN = 0.108
@@ -33,12 +35,6 @@ VIEWS = ("oblique", "axial")
 class RenderUnavailable(RuntimeError):
     """VTK is missing or cannot render without a display."""
 
-
-
-def _case_file(out):
-    """The case as run (every key written out) where the run wrote one, else its copy."""
-    used = out / "case_used.toml"
-    return used if used.is_file() else out / "case.toml"
 
 
 def _vtk():
@@ -282,7 +278,7 @@ def render(out: Path) -> list[Path]:
     out = Path(out)
     vtk = _vtk()
     summary = json.loads((out / "summary.json").read_text())
-    case = tomllib.loads(_case_file(out).read_text())
+    case = tomllib.loads(case_file_as_run(out).read_text())
     kind = summary.get("kind")
     if kind == "conveyor":
         xdmf, label = out / "belt.xdmf", "belt"

@@ -15,6 +15,8 @@ import math
 import tomllib
 from pathlib import Path
 
+from .results import case_file_as_run
+
 TABLE1_KEYS = ("Fr1a", "Fr1b", "Fa1", "Fr2a", "Fr2b", "Fr3a", "Fr3b", "Fa3")
 # Pictures in the order they are shown, with their captions; missing files are skipped.
 PICTURES = (
@@ -28,12 +30,6 @@ PICTURES = (
     ("deflection_quad9.png", "Deflection line, quad9 elements"),
 )
 
-
-
-def _case_file(out):
-    """The case as run (every key written out) where the run wrote one, else its copy."""
-    used = out / "case_used.toml"
-    return used if used.is_file() else out / "case.toml"
 
 
 def _data_uri(path: Path) -> str:
@@ -141,7 +137,7 @@ def context(out: Path) -> dict:
     out = Path(out)
     s = json.loads((out / "summary.json").read_text())
     try:
-        case = tomllib.loads(_case_file(out).read_text())
+        case = tomllib.loads(case_file_as_run(out).read_text())
     except (OSError, tomllib.TOMLDecodeError):
         case = {}
     kind = s.get("kind", "")

@@ -74,3 +74,9 @@ def plot_lines(path: Path, x, curves: dict[str, np.ndarray], xlabel: str, ylabel
     fig.savefig(path)
     plt.close(fig)
     return Path(path)
+
+
+def case_file_as_run(out: Path) -> Path:
+    """The case as run (every key written out) where the run wrote one, else its copy."""
+    used = Path(out) / "case_used.toml"
+    return used if used.is_file() else Path(out) / "case.toml"

@@ -108,8 +108,24 @@ def run_case(case_dir: Path, out: Path | None = None, quiet: bool = False, resum
     if resume and not _scene(case).resumable:
         raise UserError(f"--resume: a '{case['case']['kind']}' run cannot be resumed (it writes no "
                         "checkpoints; resumable kinds: conveyor); run it again without --resume.")
+    if resume:
+        _refuse_changed_choices(out, case)
     with RunFolder(out, resume=resume):
         return _run(case, checks, out, quiet, Checkpoints(out, case["_path"]).load() if resume else None)
+
+
+def _refuse_changed_choices(out, case):
+    """A resumed run must use the settings it was checkpointed with: fidelity 'auto' chooses
+    them afresh from the same case.toml, and another version of the tool (or round-off near a
+    rule's edge) could choose differently."""
+    used = Path(out) / "case_used.toml"
+    if not used.is_file():
+        return  # a run from before case_used.toml: the case.toml fingerprint is all there is
+    body = lambda text: text.split("\n", 1)[-1]  # noqa: E731  (the first line names the case's path)
+    if body(used.read_text(encoding="utf-8")) != body(used_case_text(case)):
+        raise UserError(f"--resume: the settings this case gives now differ from those the run in {out} was "
+                        f"checkpointed with ({used}; case.fidelity = 'auto' chose them again and chose otherwise); "
+                        "run it again with --fresh (to keep the old settings, run that file as a new case).")
 
 
 def _run(case, checks, out, quiet, resume=None):

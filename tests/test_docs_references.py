@@ -19,6 +19,8 @@ FOLDERS = ("coupler", "adapters", "meshes", "tests", "benchmarks", "cases", "doc
 TOP = FOLDERS + ("docker",)
 SUFFIXES = {".py", ".md", ".toml"}
 SELF = Path(__file__).resolve()
+# What runs write (gitignored): a run's results hold its case_used.toml with absolute paths.
+RUN_OUTPUT = ("__pycache__", "results", "runs")
 
 # A path starting with a top-level folder, not glued to a longer path or word before it.
 REPO_PATH = re.compile(r"(?<![\w./~$-])((?:%s)/[\w./-]*\w)" % "|".join(TOP))
@@ -43,8 +45,9 @@ def scanned_files():
     for folder in FOLDERS:
         files += sorted(p for p in (ROOT / folder).rglob("*")
                         if p.suffix in SUFFIXES and p.is_file() and p.resolve() != SELF
-                        and not any(part.startswith(".") or part == "__pycache__"
-                                    for part in p.relative_to(ROOT).parts))
+                        and not any(part.startswith(".") or part in RUN_OUTPUT
+                                    for part in p.relative_to(ROOT).parts)
+                        and p.relative_to(ROOT).parts[:2] != ("benchmarks", "out"))
     return files
 
 

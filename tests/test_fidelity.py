@@ -133,8 +133,14 @@ def test_auto_run_records_its_choices(auto_run):
     assert s["history"][-1]["window"]["ended_by"] in ("target_error", "max_average_time")
     se, f = s["bearing_loads_middle_station_se_N"], s["bearing_loads_middle_station_N"]
     assert all(se[k] > 0 for k in ("Fr1a", "Fr2a"))
-    if s["history"][-1]["window"]["ended_by"] == "target_error":
-        assert all(se[k] <= 0.02 * abs(f[k]) * 1.0001 for k in ("Fr1a", "Fr1b", "Fr2a", "Fr2b"))
+    window = s["history"][-1]["window"]
+    target = next(c["value"] for c in s["fidelity"]["choices"] if c["key"] == "dem.target_error")
+    longest = next(c["value"] for c in s["fidelity"]["choices"] if c["key"] == "dem.max_average_time")
+    if window["ended_by"] == "target_error":  # every output known to the target (1e-4: rounding)
+        assert all(se[k] <= target * abs(f[k]) * 1.0001 for k in ("Fr1a", "Fr1b", "Fr2a", "Fr2b"))
+        assert window["max_relative_error"] <= target
+    else:  # the longest window ran out first, and the summary says what was not reached
+        assert window["length_s"] >= 0.999 * longest and window["max_relative_error"] > target
     assert json.loads((out / "summary.json").read_text())["fidelity"]["setting"] == "auto"
     # the results folder holds the case as run, which loads with every chosen value
     used = load_case_file(out / "case_used.toml")
@@ -162,3 +168,27 @@ def test_case_used_repeats_the_run_settings(tmp_path):
         if not s.startswith("_"):
             assert {k: v for k, v in sec.items() if k != "fidelity"} == \
                 {k: v for k, v in again[s].items() if k != "fidelity"}, s
+
+
+def test_a_wrong_geometry_is_refused_before_the_rules_run(tmp_path):
+    # a centre roll wider than the belt: the predicted-shape solve must not be where it fails
+    with pytest.raises(CaseError) as err:
+        load_case(write(tmp_path, with_keys(SEED, belt__centre_roll="0.79")))
+    assert "belt.centre_roll" in str(err.value)
+
+
+def test_resume_refuses_settings_chosen_differently(tmp_path):
+    from coupler import runner
+    from coupler.case import used_case_text
+    from coupler.errors import UserError
+
+    case = load_case(write(tmp_path, SEED))
+    out = tmp_path / "results"
+    out.mkdir()
+    text = used_case_text(case)
+    (out / "case_used.toml").write_text(text)
+    runner._refuse_changed_choices(out, case)  # the same choices: resumable
+    (out / "case_used.toml").write_text(text.replace('mode = "two-way"', 'mode = "one-way"'))
+    with pytest.raises(UserError) as err:
+        runner._refuse_changed_choices(out, case)
+    assert "--fresh" in str(err.value) and "case_used.toml" in str(err.value)

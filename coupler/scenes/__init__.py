@@ -26,6 +26,7 @@ class Scene:
     resumable: bool = False  # run(..., resume=checkpoint) continues a killed run (coupler/checkpoint.py)
     structure: Callable | None = None  # structure(case) -> (mesh, structure model): the FE side alone
     choose: Callable | None = None  # choose(path, case, fidelity.Choices): the keys case.fidelity = 'auto' picks
+    precheck: Callable | None = None  # precheck(path, case): the rules on given keys, run before choose
 
 
 def registry() -> dict[str, Scene]:

@@ -207,6 +207,11 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False, resume: dict 
                               lost_reference=on_belt, on_checkpoint=checkpoint)
         if resume is None and coupled_start:
             facets, state, summary["startup_coupling"] = loop.startup(facets, d["accelerate_time"])
+            # The skirts dropped when the start-up began: what the bed lost over the edges while it
+            # slumped is spill (as with the rigid start-up, counted before the loop), not particles
+            # the wall's staged moves lost (those stay inside the measured swap margin).
+            on_belt = loop.lost_reference = dem.atoms
+            summary["dem"].update({"particles_on_belt_at_start": on_belt, "spilled_while_pouring": inserted - on_belt})
         res = loop.run(facets, resume=state)
         with timers.phase("io"):
             parts = dem.particles("final")
@@ -317,20 +322,14 @@ def estimate(case) -> budget.Estimate:
     return budget.estimate(case, n, b["pitch"] * b["spans"] * b["width"], b["element_size"], sim, windows)
 
 
-def check(path, c):
-    """Rules that tie this scene's keys together (the schema checks keys one at a time)."""
+def check_inputs(path, c):
+    """The rules on keys fidelity 'auto' never chooses: they run before its rules do, so a wrong
+    geometry gets its message instead of failing inside the predicted-shape solve."""
     check_seed(path, "bulk.seed", c["bulk"]["seed"])
-    check_windows(path, c["dem"])
     b, m = c["belt"], c["bulk"]
     belt_section.check(path, c["belt_section"], b)
     if b["thickness"] is None:  # a construction gives it
         b["thickness"] = belt_section.section_from_case(c["belt_section"], b, path).thickness
-    if b["element_size"] > min(b["pitch"], b["width"]) / 4:
-        raise CaseError(path, "belt.element_size", b["element_size"],
-                        f"at most a quarter of pitch and width ({min(b['pitch'], b['width']) / 4:g} m)",
-                        f"value {b['element_size']!r} m too coarse for the belt")
-    if 2 * b["idler_layer"] >= b["pitch"]:
-        raise CaseError(path, "belt.idler_layer", b["idler_layer"], f"less than half the pitch ({b['pitch'] / 2:g} m)")
     if b["centre_roll"] + 2 * b["roll_gap"] >= b["width"]:
         raise CaseError(path, "belt.centre_roll", b["centre_roll"], f"less than the belt width {b['width']:g} m")
     if m["bulk_density"] >= m["density"]:
@@ -338,15 +337,28 @@ def check(path, c):
                         f"less than the particle density {m['density']:g} kg/m^3")
     if m["fill_width"] > b["width"]:
         raise CaseError(path, "bulk.fill_width", m["fill_width"], f"at most the belt width {b['width']:g} m")
-    _check_load(path, c)
+    _check_capacity(path, c)
 
 
-def _check_load(path, c):
-    """The trough must be able to hold the load, and a particle must fit the trough."""
+def check(path, c):
+    """Rules that tie this scene's keys together (the schema checks keys one at a time)."""
+    check_inputs(path, c)
+    check_windows(path, c["dem"])
     b, m = c["belt"], c["bulk"]
+    if b["element_size"] > min(b["pitch"], b["width"]) / 4:
+        raise CaseError(path, "belt.element_size", b["element_size"],
+                        f"at most a quarter of pitch and width ({min(b['pitch'], b['width']) / 4:g} m)",
+                        f"value {b['element_size']!r} m too coarse for the belt")
+    if 2 * b["idler_layer"] >= b["pitch"]:
+        raise CaseError(path, "belt.idler_layer", b["idler_layer"], f"less than half the pitch ({b['pitch'] / 2:g} m)")
     if 2 * m["radius"] > b["centre_roll"] / 2:
         raise CaseError(path, "bulk.radius", m["radius"], f"at most a quarter of the centre roll "
                         f"({b['centre_roll'] / 4:g} m) so that particles fill the trough", "particles larger than that")
+
+
+def _check_capacity(path, c):
+    """The trough must be able to hold the load."""
+    b, m = c["belt"], c["bulk"]
     try:
         # DIN 22101 cross-section with a generous 30 deg surcharge: more does not stay on the belt
         cap = analytic.din_cross_section(b["width"], b["centre_roll"], b["troughing_angle_deg"], 30.0).A
@@ -364,4 +376,5 @@ PLUGIN = Scene(kind="conveyor", doc="a troughed belt over three-roll idler stati
                run=run, resumable=True,
                structure=lambda case: (lambda bm, model: (bm.mesh, model))(*build_model(case)),
                check=check, particles=lambda case: case["bulk"],
-               budget=estimate, choose=lambda path, case, ch: conveyor_fidelity.choose(path, case, ch, build_model))
+               budget=estimate, precheck=check_inputs,
+               choose=lambda path, case, ch: conveyor_fidelity.choose(path, case, ch, build_model))

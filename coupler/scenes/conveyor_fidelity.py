@@ -51,7 +51,7 @@ STARTUP_COST = 1.14
 def _round(x: float, digits: int = 2) -> float:
     """Down to ``digits`` significant digits (a time step must not round up past a limit)."""
     e = math.floor(math.log10(abs(x))) - digits + 1
-    return round(math.floor(x / 10**e) * 10**e, -e)
+    return round(math.floor(x / 10**e + 1e-9) * 10**e, -e)  # 1e-9: 3e-4 / 1e-5 is 29.999...
 
 
 def line_load(case) -> float:

@@ -16,8 +16,8 @@ def case_section(kinds) -> Section:
         "kind": Key(str, "which scene to build", choices=tuple(kinds)),
         "description": Key(str, "one line for humans", default=""),
         "fidelity": Key(str, "'auto': keys the case leaves out that the scene can choose (conveyor: coupling "
-                        "mode, mesh, particle size, time step, windows) are chosen from the scene's physics, each with its "
-                        "reason in summary.json; 'fixed': every setting as written, defaults as documented",
+                        "mode, mesh, particle size, time step, windows) are chosen from the scene's physics, each "
+                        "with its reason in summary.json; 'fixed': every setting as written, defaults as documented",
                         default="auto", choices=("auto", "fixed")),
         "max_wall_hours": Key(float, "refuse the case when its estimated DEM wall time exceeds this",
                               unit="h", default=168.0, gt=0.0),

@@ -132,6 +132,8 @@ def test_a_cut_across_the_troughed_belt_carries_the_take_up_force(seed_belt):
         xc = mf.centroid[np.argmin(np.abs(mf.centroid[:, 0] - x)), 0]
         col = np.abs(mf.centroid[:, 0] - xc) < 1e-9
         mean = (mf.N[col, 0] * mf.area[col]).sum() / mf.area[col].sum()
+        # 2e-4: the recovery leaves out the in-plane geometric stiffness (N0 / A11 = 6e-5 of the
+        # increment) and takes cell means of a field that varies inside each cell
         assert mean == pytest.approx(N0, rel=2e-4), x
         assert np.ptp(mf.N[col, 0]) > 0.1 * N0  # while the force is far from uniform across
 

@@ -8,6 +8,11 @@ its key, so the summary shows a pinned value beside the rule's. In dependency or
 4. mesh from the bending length; 5. the predicted sag — the FE belt under an analytic load before any DEM (the bulk's
    weight over the trough by its depth under a level surface) — against the particle radius
    (one-way or two-way) and against the linear shell's measured range (a refusal past it).
+
+``dem.relax_time`` is not chosen: the measured relaxation after a swap (coupler/swap_limits.py)
+is that of a flat bed lifted in one swap, the worst case, 0.3-0.7 s; a sagging belt's updates
+mostly move the wall away from the bed, and the steady-state test discards a window still
+relaxing. Waiting the worst case after every update would double a run's DEM time.
 """
 from __future__ import annotations
 
@@ -26,7 +31,9 @@ from .conveyor_report import mid_sag
 G = 9.81
 # README, "Accuracy against cost" (benchmarks/conveyor_cost.py): on the seed scene the
 # middle-station bearing loads agree within 2 % (the DEM's run-to-run scatter) and the sag
-# within 3 % from d = 20 mm to d = 32 mm, i.e. d / l_M = 0.063 ... 0.10 (l_M = 315 mm).
+# within 3 % from d = 20 mm to d = 32 mm, i.e. d / l_M = 0.063 ... 0.10 (l_M = 315 mm). Over four
+# geometries (benchmarks/fidelity_geometries.py) auto at d = 0.10 l_M is within 0.6 % of a
+# d = 0.08 l_M two-way reference in Fr2a, 1.5 % in the sag and 3.2 % in the outer wing Fr1a.
 DIAMETER_PER_CENTRE_ROLL = 0.10
 # A margin under the refusal limit (adapters/interfaces.py RAYLEIGH_LIMIT, docs/stability.md).
 TIMESTEP_SHARE_OF_LIMIT = 0.7
@@ -38,10 +45,11 @@ SAMPLES_PER_WINDOW = 50
 # sag and the middle station's roll loads are within 0.25 % of a mesh four times finer
 # (docs/mesh_convergence.csv; 0.7 % at twice the size).
 ELEMENTS_PER_SPAN, ELEMENTS_ACROSS = 20, 16
-# One-way only while the belt sags less than 0.3 particle radius: on the seed scene
-# (benchmarks/fidelity_geometries.py) one-way at a sag of 0.78 r was 5 % off the two-way
-# reference in the sag and the outer wing load Fr1a (Fr2a 0.8 %); an effect growing with the
-# sag stays inside the 2 % target below about 0.3 r.
+# One-way only while the belt sags less than 0.3 particle radius (benchmarks/fidelity_geometries.py,
+# auto's settings run one-way against two-way): the one-way sag was 4.9 % and 4.4 % too large at
+# 0.78 r and 0.97 r (seed, wide), 1.5 % at 0.49 r (narrow), 1.0 % at 0.80 r on the taut 4 m/s belt
+# (steep); an effect that grows with the sag stays inside the 2 % target below about 0.3 r. Being
+# wrong on the safe side is cheap: with the coupled start-up the two-way runs cost 0.98-1.36 x.
 ONE_WAY_SAG_PER_RADIUS = 0.3
 # The coupled start-up: two-way at 1.14 x the one-way wall time on three_idlers_quick,
 # bearing loads within their combined standard errors of the rigid start-up's.
@@ -100,8 +108,9 @@ def choose(path, case, ch, build_model) -> None:
     L = b["pitch"] * b["spans"]
 
     r = ch.set("bulk.radius", round(DIAMETER_PER_CENTRE_ROLL * b["centre_roll"] / 2, 4),
-               f"particle diameter {DIAMETER_PER_CENTRE_ROLL:g} x the centre roll: on the seed scene the bearing "
-               "loads agree within 2 % and the sag within 3 % up to that size (README, accuracy against cost)")
+               f"particle diameter {DIAMETER_PER_CENTRE_ROLL:g} x the centre roll: Fr2a within 0.6 %, sag 1.5 %, "
+               "outer wing Fr1a 3.2 % of a finer two-way reference on four geometries "
+               "(benchmarks/fidelity_geometries.py)")
 
     t_r = rayleigh_time(r, m["density"], m["youngs_modulus"], m["poisson_ratio"])
     dt = ch.set("dem.timestep", _round(TIMESTEP_SHARE_OF_LIMIT * RAYLEIGH_LIMIT * t_r),
@@ -162,11 +171,11 @@ def choose(path, case, ch, build_model) -> None:
     two_way = sag > ONE_WAY_SAG_PER_RADIUS * r
     mode = ch.set("coupling.mode", "two-way" if two_way else "one-way",
                   (f"the predicted sag ({1e3 * sag:.1f} mm) exceeds {ONE_WAY_SAG_PER_RADIUS:g} particle radius "
-                   f"({1e3 * r:.1f} mm): the belt's shape moves sag and loads (one-way was 5 % off the two-way "
-                   "reference at 0.78 radius, benchmarks/fidelity_geometries.py)" if two_way else
+                   f"({1e3 * r:.1f} mm): the belt's shape moves sag and loads (one-way sag 1-5 % off two-way at "
+                   "0.5-1 radius, benchmarks/fidelity_geometries.py)" if two_way else
                    f"the predicted sag ({1e3 * sag:.1f} mm) stays below {ONE_WAY_SAG_PER_RADIUS:g} particle "
                    f"radius ({1e3 * r:.1f} mm): below it the belt's shape moves sag and loads by less than the 2 % "
-                   "target (one-way was 5 % off at 0.78 radius, benchmarks/fidelity_geometries.py)"))
+                   "target (one-way sag 1-5 % off at 0.5-1 radius, benchmarks/fidelity_geometries.py)"))
     if mode == "two-way":
         ch.set("coupling.startup", "coupled",
                f"couple while the belt starts (time spent anyway): two-way at {STARTUP_COST:g} x the one-way cost, "

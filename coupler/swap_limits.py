@@ -29,6 +29,10 @@ MAX_JUMP = 0.15  # r of the seed's bulk: half of LOSING_JUMP, warned about above
 RELAX_S = ((0.01, 0.0936), (0.02, 0.0936), (0.05, 0.2792), (0.1, 0.3182), (0.2, 0.9883), (0.3, 0.9883))
 RECORD_S = 1.0
 SOURCE = "benchmarks/stability/swaps.py, docs/stability.md"
+# A wall moving away from the bed in one swap: the bed falls and lands at about sqrt(2 g j r),
+# whatever its stiffness. Measured: a 0.5 r drop gave 0.36 m/s (0.2 r: 0.23 m/s), slower than
+# the 0.1 r lift's 0.9 m/s, nothing lost, relaxed in 0.15 s. The largest drop measured.
+MAX_DROP = 0.5
 
 
 def equivalent_jump(jump: float, youngs: float, density: float) -> float:

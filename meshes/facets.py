@@ -151,6 +151,13 @@ def facets_from_mesh(mesh: ShellMesh, split: str = "coarse", offset: float = 0.0
                      np.concatenate(out_r))
 
 
+def upward_node_normals(mesh: ShellMesh) -> np.ndarray:
+    """Unit node normals turned to the +z side, where the bed lies in every scene (zero at
+    nodes no element uses)."""
+    n = np.nan_to_num(_node_normals(mesh))
+    return np.where(n[:, 2:3] < 0.0, -n, n)
+
+
 def _node_normals(mesh: ShellMesh) -> np.ndarray:
     """Unit normal per mesh node: sum of the unit element normals at that node, normalised."""
     from meshes.shape_functions import REF_NODES, shape_grad

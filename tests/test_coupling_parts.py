@@ -1,5 +1,6 @@
 """The coupler's own small parts, without engines: relaxation, convergence, jump
 splitting, phase timers."""
+import math
 import time
 
 import numpy as np
@@ -113,3 +114,22 @@ def test_aitken_keeps_its_factor_when_the_residual_change_is_noise():
     acc.update(u, np.array([1.0, 0, 0]), noise=0.1)
     _, w = acc.update(u, np.array([1.05, 0, 0]), noise=0.1)  # change 0.05 < 2 sqrt(2) x 0.1
     assert w == 0.5 and acc.held == 1 and acc.clipped == 0
+
+
+def test_moves_away_from_the_bed_take_larger_swaps():
+    """Into the bed at most max_jump radii per swap; away from it (a sagging belt) up to the
+    measured drop (coupler/swap_limits.py MAX_DROP = 0.5 r)."""
+    from coupler import swap_limits
+
+    r, n = 0.01, np.tile([0.0, 0.0, 1.0], (4, 1))  # a flat wall, the bed above it
+    u0 = np.zeros((4, 3))
+    down = u0 - [0.0, 0.0, 1.0 * r]
+    assert len(jumps.stages(u0, down, r, 0.15, n)) == math.ceil(1.0 / swap_limits.MAX_DROP)  # 2
+    assert len(jumps.stages(u0, -down, r, 0.15, n)) == math.ceil(1.0 / 0.15)  # 7: lifted into the bed
+    assert len(jumps.stages(u0, down, r, 0.15)) == 7  # no normals: every move counts as into the bed
+    # a sideways slide along the wall is a move too, capped like a drop
+    side = u0 + [0.0, 1.2 * r, 0.0]
+    assert len(jumps.stages(u0, side, r, 0.15, n)) == 3
+    # the stages end on the target and are evenly spaced
+    st = jumps.stages(u0, down, r, 0.15, n)
+    assert np.allclose(st[-1], down) and np.allclose(st[0], down / 2)

@@ -22,6 +22,8 @@ from typing import Callable, Protocol
 
 import numpy as np
 
+from meshes.facets import upward_node_normals
+
 from .. import statistics
 from ..errors import StabilityError
 from . import convergence, jumps, lost, relaxation
@@ -358,10 +360,18 @@ class FixedPointLoop:
             u_h = [self.structure.solve(f, self_weight=self.s.self_weight).u for f in f_h]
         return convergence.half_window_noise(f_h, u_h, fn, sol.u, getattr(ff, "half_samples", None), last_factor)
 
+    def _bed_normals(self):
+        """The wall's node normals towards the bed (the problem's mesh, undeformed: the shape
+        changes are small rotations), or None for a problem without a mesh."""
+        if not hasattr(self, "_normals"):
+            mesh = getattr(self.problem, "mesh", None)
+            self._normals = None if mesh is None else upward_node_normals(mesh)
+        return self._normals
+
     def _move_wall(self, u_from, u_to, it):
         """The new shape, in swaps of at most max_jump radii (a jump launches particles)."""
         s, prog, tm = self.s, self.progress, self.timers
-        stages = jumps.stages(u_from, u_to, s.radius, s.max_jump)
+        stages = jumps.stages(u_from, u_to, s.radius, s.max_jump, self._bed_normals())
         prog.add_work((len(stages) - 1) * s.swap_relax_time)
         facets = None
         for stage in stages:

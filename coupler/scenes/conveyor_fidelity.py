@@ -32,8 +32,8 @@ G = 9.81
 # README, "Accuracy against cost" (benchmarks/conveyor_cost.py): on the seed scene the
 # middle-station bearing loads agree within 2 % (the DEM's run-to-run scatter) and the sag
 # within 3 % from d = 20 mm to d = 32 mm, i.e. d / l_M = 0.063 ... 0.10 (l_M = 315 mm). Over four
-# geometries (benchmarks/fidelity_geometries.py) auto at d = 0.10 l_M is within 0.6 % of a
-# d = 0.08 l_M two-way reference in Fr2a, 1.5 % in the sag and 3.2 % in the outer wing Fr1a.
+# geometries (benchmarks/fidelity_geometries.py) auto at d = 0.10 l_M is within 0.8 % of a
+# d = 0.08 l_M two-way reference in Fr2a, 1.0 % in the sag and 3.5 % in the outer wing Fr1a.
 DIAMETER_PER_CENTRE_ROLL = 0.10
 # A margin under the refusal limit (adapters/interfaces.py RAYLEIGH_LIMIT, docs/stability.md).
 TIMESTEP_SHARE_OF_LIMIT = 0.7
@@ -47,9 +47,10 @@ SAMPLES_PER_WINDOW = 50
 ELEMENTS_PER_SPAN, ELEMENTS_ACROSS = 20, 16
 # One-way only while the belt sags less than 0.3 particle radius (benchmarks/fidelity_geometries.py,
 # auto's settings run one-way against two-way): the one-way sag was 4.9 % and 4.4 % too large at
-# 0.78 r and 0.97 r (seed, wide), 1.5 % at 0.49 r (narrow), 1.0 % at 0.80 r on the taut 4 m/s belt
+# 0.78 r and 0.97 r (seed, wide), 1.5 % at 0.49 r (narrow), 1.7 % at 0.80 r on the taut 4 m/s belt
 # (steep); an effect that grows with the sag stays inside the 2 % target below about 0.3 r. Being
-# wrong on the safe side is cheap: with the coupled start-up the two-way runs cost 0.98-1.36 x.
+# wrong on the safe side costs little: with the coupled start-up the two-way runs cost 1.05-1.44 x
+# (2.0 x where the iteration needed four windows).
 ONE_WAY_SAG_PER_RADIUS = 0.3
 # The coupled start-up: two-way at 1.14 x the one-way wall time on three_idlers_quick,
 # bearing loads within their combined standard errors of the rigid start-up's.
@@ -108,8 +109,8 @@ def choose(path, case, ch, build_model) -> None:
     L = b["pitch"] * b["spans"]
 
     r = ch.set("bulk.radius", round(DIAMETER_PER_CENTRE_ROLL * b["centre_roll"] / 2, 4),
-               f"particle diameter {DIAMETER_PER_CENTRE_ROLL:g} x the centre roll: Fr2a within 0.6 %, sag 1.5 %, "
-               "outer wing Fr1a 3.2 % of a finer two-way reference on four geometries "
+               f"particle diameter {DIAMETER_PER_CENTRE_ROLL:g} x the centre roll: Fr2a within 0.8 %, sag 1.0 %, "
+               "outer wing Fr1a 3.5 % of a finer two-way reference on four geometries "
                "(benchmarks/fidelity_geometries.py)")
 
     t_r = rayleigh_time(r, m["density"], m["youngs_modulus"], m["poisson_ratio"])
@@ -171,11 +172,11 @@ def choose(path, case, ch, build_model) -> None:
     two_way = sag > ONE_WAY_SAG_PER_RADIUS * r
     mode = ch.set("coupling.mode", "two-way" if two_way else "one-way",
                   (f"the predicted sag ({1e3 * sag:.1f} mm) exceeds {ONE_WAY_SAG_PER_RADIUS:g} particle radius "
-                   f"({1e3 * r:.1f} mm): the belt's shape moves sag and loads (one-way sag 1-5 % off two-way at "
+                   f"({1e3 * r:.1f} mm): the belt's shape moves sag and loads (one-way sag 1.5-5 % off two-way at "
                    "0.5-1 radius, benchmarks/fidelity_geometries.py)" if two_way else
                    f"the predicted sag ({1e3 * sag:.1f} mm) stays below {ONE_WAY_SAG_PER_RADIUS:g} particle "
                    f"radius ({1e3 * r:.1f} mm): below it the belt's shape moves sag and loads by less than the 2 % "
-                   "target (one-way sag 1-5 % off at 0.5-1 radius, benchmarks/fidelity_geometries.py)"))
+                   "target (one-way sag 1.5-5 % off at 0.5-1 radius, benchmarks/fidelity_geometries.py)"))
     if mode == "two-way":
         ch.set("coupling.startup", "coupled",
                f"couple while the belt starts (time spent anyway): two-way at {STARTUP_COST:g} x the one-way cost, "

@@ -50,7 +50,7 @@ ELEMENTS_PER_SPAN, ELEMENTS_ACROSS = 20, 16
 # 0.78 r and 0.97 r (seed, wide), 1.5 % at 0.49 r (narrow), 1.7 % at 0.80 r on the taut 4 m/s belt
 # (steep); an effect that grows with the sag stays inside the 2 % target below about 0.3 r. Being
 # wrong on the safe side costs little: with the coupled start-up the two-way runs cost 1.05-1.44 x
-# (2.0 x where the iteration needed four windows).
+# (2.0 x where four iterations were needed).
 ONE_WAY_SAG_PER_RADIUS = 0.3
 # The coupled start-up: two-way at 1.14 x the one-way wall time on three_idlers_quick,
 # bearing loads within their combined standard errors of the rigid start-up's.

@@ -218,10 +218,6 @@ class MembraneForces:
     n_max: np.ndarray  # (C,) larger principal membrane force [N/m]
     angle_min: np.ndarray  # (C,) direction of n_min, angle from e1 towards e2 in (-pi/2, pi/2] [rad]
 
-    def worst(self) -> int:
-        """Row of the cell with the smallest principal membrane force."""
-        return int(np.argmin(self.n_min))
-
 
 class Structure(Protocol):
     """A linear structure, assembled once: nodal forces in, displacement and reactions out."""

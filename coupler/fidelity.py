@@ -33,10 +33,6 @@ class Choices:
         section, name = key.split(".")
         return self.case[section], name
 
-    def pending(self, key: str) -> bool:
-        sec, name = self._split(key)
-        return sec[name] is AUTO
-
     def set(self, key: str, value, reason: str):
         """Use ``value`` for ``key`` unless the case pinned it; returns the value in force."""
         sec, name = self._split(key)

@@ -133,3 +133,23 @@ def test_moves_away_from_the_bed_take_larger_swaps():
     # the stages end on the target and are evenly spaced
     st = jumps.stages(u0, down, r, 0.15, n)
     assert np.allclose(st[-1], down) and np.allclose(st[0], down / 2)
+
+
+def test_only_the_loops_solutions_are_guarded():
+    """A scene's run-time edges judge each iteration's solution (observe), never the per-sample
+    solves of a window's error bars (measure): one noisy sample must not stop a finished run."""
+    from coupler.errors import StabilityError
+    from coupler.scenes.common import ShellWallProblem
+
+    judged = []
+
+    def guard(sol):
+        judged.append(sol)
+        raise StabilityError("past the edge")
+
+    mesh = type("Mesh", (), {"nodes": np.zeros((1, 3))})()
+    p = ShellWallProblem({}, mesh, None, None, 0.0, observe=lambda sol: {"sag_mid_m": 0.01}, guard=guard)
+    assert p.measure("sample") == {"sag_mid_m": 0.01} and judged == []
+    with pytest.raises(StabilityError):
+        p.observe("iteration")
+    assert judged == ["iteration"]

@@ -88,15 +88,18 @@ def loop_settings(case, radius, **extra) -> LoopSettings:
 class ShellWallProblem:
     """The DEM wall is the shell's carrying surface (mid-surface + offset along the normal);
     loads go back to the shell's nodes by ``transfer.method``. ``observe`` adds a scene's
-    own entries to each iteration's history."""
+    own entries to each iteration's history; ``guard`` (optional) judges each iteration's
+    solution against the scene's run-time edges and raises StabilityError past one. Only the
+    loop's solutions are guarded: the per-sample solves of a window (its error bars) are
+    measured, not judged — one noisy sample must not stop a finished run."""
 
-    def __init__(self, case, mesh, scene, timers, offset: float, observe=None, hint: str = ""):
+    def __init__(self, case, mesh, scene, timers, offset: float, observe=None, hint: str = "", guard=None):
         self.case, self.mesh, self.scene, self.timers = case, mesh, scene, timers
         self.dem = None  # set once the DEM engine runs ('contact' transfer samples it)
         self._operator = (None, None)  # (facets, its facet-to-node operator): built once per wall
         self.nodes = mesh.nodes
         self.offset, self.hint = offset, hint
-        self._observe = observe
+        self._observe, self._guard = observe, guard
 
     def wall(self, u, label: str):
         tr, scene = self.case["transfer"], self.scene
@@ -120,6 +123,11 @@ class ShellWallProblem:
         return self._operator[1].apply(facet_forces)
 
     def observe(self, solution) -> dict:
+        if self._guard:
+            self._guard(solution)
+        return self.measure(solution)
+
+    def measure(self, solution) -> dict:
         return self._observe(solution) if self._observe else {}
 
     def output_series(self, forces, facets, structure, self_weight: bool) -> dict:
@@ -129,7 +137,7 @@ class ShellWallProblem:
 
         def flat(sol):
             out = {}
-            for k, v in self.observe(sol).items():
+            for k, v in self.measure(sol).items():
                 if isinstance(v, dict):
                     out.update({kk: vv for kk, vv in v.items() if np.ndim(vv) == 0})
                 elif np.ndim(v) == 0:

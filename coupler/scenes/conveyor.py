@@ -145,6 +145,9 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False, resume: dict 
 
     def observe(sol):
         loads = next(x for x in bearing_loads(sol.reactions, mesh.nodes, bm.rolls) if x["station"] == mid_station)
+        return {"bearing_loads_middle_N": {k: loads[k] for k in TABLE1_KEYS}, "sag_mid_m": mid_sag(mesh, sol.u, a)}
+
+    def guard(sol):
         sag = mid_sag(mesh, sol.u, a)
         if sag / a > LINEAR_SAG_RATIO:
             raise StabilityError(
@@ -152,9 +155,8 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False, resume: dict 
                 f"{100 * LINEAR_SAG_RATIO:.1f} % (1 % error against the catenary, adapters/shell_validity.py): raise "
                 f"belt.tension (now {b['tension']:g} N) or shorten belt.pitch; the answer would be wrong by more")
         membrane_check.check(model.membrane_forces(sol), b)  # strong compression along the belt stops the run
-        return {"bearing_loads_middle_N": {k: loads[k] for k in TABLE1_KEYS}, "sag_mid_m": sag}
 
-    problem = ShellWallProblem(case, mesh, scene, timers, offset=b["thickness"] / 2, observe=observe)
+    problem = ShellWallProblem(case, mesh, scene, timers, offset=b["thickness"] / 2, observe=observe, guard=guard)
     with timers.phase("io"):
         wall0 = problem.wall(None, "the undeformed belt")
     summary["fe"]["facets"] = len(wall0.vertices)

@@ -342,6 +342,20 @@ class ContactSamples:
     window: float  # s
 
 
+@dataclass
+class DemRunTiming:
+    """The engine's own time breakdown of one run (one block of steps), with the coupler's
+    label of the verb that ran it (settle, belt start, average, relax, swap, ...)."""
+    label: str
+    loop_s: float  # wall time of the run's loop, averaged over the ranks
+    ranks: int
+    steps: int
+    atoms: int  # particles in the domain at the end of the run
+    step_before: int  # time steps done before the run
+    step_after: int
+    seconds: dict  # part -> s of loop_s (pair, neigh, comm, output, other, ...; they add up to loop_s)
+
+
 class DemEngine(Protocol):
     """A DEM run the coupler drives: one scene, one moving wall (the belt) given as facets.
 
@@ -354,6 +368,8 @@ class DemEngine(Protocol):
     atoms: int  # particles in the domain now
     inserted: int  # particles inserted so far
     parse_time: float  # s spent reading engine output (counted as I/O, not DEM)
+    wall_time: float  # s the coupler waited for the engine's blocks (runs, set-ups, mesh imports)
+    timing: list  # DemRunTiming of every run so far (empty for an engine that reports none)
 
     def start(self, facets, surface_velocity=None) -> None: ...
 

@@ -19,6 +19,7 @@ from .engine_error import EngineError
 from .interfaces import ContactSamples, FacetForces, Particles
 from .liggghts_dump_local import read_local_dump
 from .liggghts_process import LiggghtsProcess
+from .liggghts_timing import TimingReader
 from .liggghts_vtk_polydata import read_cell_fields
 
 _IMPORT = re.compile(r"mesh (\S+) containing (\d+) triangle")
@@ -63,6 +64,7 @@ class LiggghtsDEM:
         self.inserted = 0  # particles inserted so far (from LIGGGHTS' insertion report)
         self._run_info = None
         self.wall_time = 0.0
+        self._timing = TimingReader()  # LIGGGHTS' time breakdown of every run, labelled
         # compute wall/gran/local attaches to the last-defined mesh wall fix: the belt's only
         # while no mesh wall of scene.native_commands (dem.extra_commands) comes after it (true again after a swap).
         self._belt_wall_last = True
@@ -74,7 +76,14 @@ class LiggghtsDEM:
                                     **({} if silence_timeout is None else {"silence_timeout": silence_timeout}))
 
     # -- output parsing ----------------------------------------------------------------
+    @property
+    def timing(self):
+        """:class:`adapters.interfaces.DemRunTiming` of every run so far."""
+        return self._timing.runs
+
     def _on_line(self, line: str):
+        if self._run_info:
+            self._timing.feed(line, self._run_info[0], self._run_info[1])
         m = _IMPORT.search(line)
         if m:
             self.imported[m.group(1)] = int(m.group(2))

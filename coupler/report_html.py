@@ -132,6 +132,20 @@ def plate_rows(s: dict) -> list[dict]:
     return rows
 
 
+def dem_timing_rows(s: dict) -> dict | None:
+    """LIGGGHTS' own breakdown per phase and in total (summary["dem"]["timing"], coupler/dem_timing.py)."""
+    t = (s.get("dem") or {}).get("timing")
+    if not t:
+        return None
+    groups = [(name, g) for name, g in t.get("phases", {}).items()] + [("total", t["total"])]
+    parts = [k for k in t["total"]["share_pct"]]
+    rows = [{"phase": name, "runs": g["runs"], "steps": g["steps"], "loop": f"{g['loop_s']:.1f}",
+             "shares": [_num(g["share_pct"].get(k), 3) for k in parts],
+             "rate": _num(g["particle_steps_per_s_per_rank"], 2)} for name, g in groups]
+    outside = t["total"].get("outside_loops_s")
+    return {"parts": parts, "rows": rows, "outside": None if outside is None else f"{outside:.1f}"}
+
+
 def context(out: Path) -> dict:
     """Everything the template shows, from the files of the results folder."""
     out = Path(out)
@@ -153,6 +167,7 @@ def context(out: Path) -> dict:
             "parameters": case_parameters(case, kind), "bearing": bearing_table(s), "sag": sag_rows(s),
             "plate": plate_rows(s), "history": history_rows(history),
             "converged": s.get("converged"), "ended_by": s.get("ended_by"), "timings": timings,
+            "dem_timing": dem_timing_rows(s),
             "engines": s.get("engines") or {}, "warnings": s.get("warnings") or [], "checks": s.get("checks") or [],
             "pictures": pictures, "folder": str(out)}
 

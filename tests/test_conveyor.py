@@ -97,6 +97,25 @@ def test_result_files(run):
     assert 0 <= w["overhead_fraction"] < 1
 
 
+def test_liggghts_time_breakdown_per_phase(run):
+    """summary["dem"]["timing"]: LIGGGHTS' own breakdown of every run, grouped by what the coupler
+    was doing. LIGGGHTS prints each part with 6 significant digits and "Other" is the loop minus
+    the other parts, so the shares add up to 100 % within 0.01 percentage points."""
+    out, s = run
+    t = s["dem"]["timing"]
+    assert set(t["phases"]) >= {"settle", "start-up", "windows", "relax+swaps"}  # a two-way run with a rigid start-up
+    for name, g in [*t["phases"].items(), ("total", t["total"])]:
+        if g["loop_s"] > 1e-3:  # a snapshot's `run 0` lasts microseconds
+            assert sum(g["share_pct"].values()) == pytest.approx(100.0, abs=0.01), name
+            assert g["particle_steps_per_s_per_rank"] > 0
+    # every step of the DEM is in a run: the last window ends the run (then only the final snapshot's run 0)
+    assert t["total"]["steps"] == round(s["history"][-1]["sim_time_s"] / s["dem"]["timestep_s"])
+    # every iteration's window is counted, and LIGGGHTS' loops fit inside the coupler's DEM time
+    assert [w["iteration"] for w in t["windows_loop_s_per_iteration"]] == [h["iteration"] for h in s["history"]]
+    assert 0 < t["total"]["loop_s"] <= t["total"]["engine_wall_s"]
+    assert 'id="dem-timing"' in (out / "report.html").read_text()
+
+
 def test_a_too_short_start_up_waits_for_steady_state(tmp_path, cli):
     """The belt starts for 0.05 s only: the first window would average the bed's acceleration.
     The run discards transient windows (dem.steady_wait_windows) or says it averaged one."""

@@ -26,7 +26,7 @@ from adapters import registry, shell_validity
 from adapters.interfaces import DemMaterial, DemScene, Plane, Support, rayleigh_time
 from meshes.belt_geometry import belt_mesh, radial_direction
 
-from .. import analytic, belt_section, budget, membrane_check, uncertainty
+from .. import analytic, belt_section, budget, dem_timing, membrane_check, uncertainty
 from ..bearing_loads import bearing_loads
 from ..checkpoint import Checkpoints
 from ..coupling.fixed_point import FixedPointLoop
@@ -219,6 +219,7 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False, resume: dict 
             parts = dem.particles("final")
     finally:
         close_dem(dem, timers)
+        dem_timing.record(dem, summary, prog)  # LIGGGHTS' own breakdown per phase, also of a stopped run
     record_loop(summary, res, cp["mode"])
     # Error bars: every force sample of the last window through the same chain as the mean.
     centre = np.flatnonzero(np.abs(mesh.nodes[:, 1]) < 1e-9)

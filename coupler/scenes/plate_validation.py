@@ -18,7 +18,7 @@ from adapters import registry
 from adapters.interfaces import KAPPA_SHEAR, DemMaterial, DemScene, Plane, ShellMaterial, Support, rayleigh_time
 from meshes.plate_geometry import plate_mesh
 
-from .. import budget, transfer
+from .. import budget, dem_timing, transfer
 from ..coupling.fixed_point import FixedPointLoop
 from ..errors import CaseError
 from ..progress import Progress, percent
@@ -135,6 +135,7 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False) -> None:
         # Reading the force dumps is I/O, not DEM time.
         timers.seconds["dem"] -= dem.parse_time
         timers.seconds["io"] += dem.parse_time
+        dem_timing.record(dem, summary, prog)  # LIGGGHTS' own breakdown per phase, also of a stopped run
     et = summary["element_types"]
     summary["metrics"] = {f"error_max_deflection_{ct}": et[ct]["error_max_deflection"] for ct in et}
     summary["metrics"].update({f"error_vs_closed_form_{ct}": et[ct]["error_vs_closed_form"] for ct in et})

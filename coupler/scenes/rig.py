@@ -23,7 +23,7 @@ from adapters import registry
 from adapters.interfaces import DemMaterial, DemScene, Plane, Support, rayleigh_time
 from meshes.belt_geometry import belt_mesh
 
-from .. import belt_section, budget, trough_beam
+from .. import belt_section, budget, dem_timing, trough_beam
 from ..coupling.fixed_point import FixedPointLoop
 from ..errors import CaseError
 from ..progress import Progress
@@ -172,6 +172,7 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False) -> None:
             parts = dem.particles("final")
     finally:
         close_dem(dem, timers)
+        dem_timing.record(dem, summary, prog)  # LIGGGHTS' own breakdown per phase, also of a stopped run
     record_loop(summary, res, cp["mode"])
     for w in res.warnings:
         warnings.append(w)

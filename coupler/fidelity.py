@@ -48,6 +48,12 @@ class Choices:
         self.made.append(Choice(key, None, reason))
 
 
+def chosen(case: dict, key: str) -> bool:
+    """Whether case.fidelity = 'auto' chose ``key`` (the case left it out) — a pre-flight check
+    does not hold auto's own choice against the rule that made it."""
+    return any(c["key"] == key and c["value"] is not None for c in case.get("_fidelity", {}).get("choices", []))
+
+
 def auto_keys(case: dict) -> list[str]:
     return [f"{s}.{k}" for s, sec in case.items() if isinstance(sec, dict) for k, v in sec.items() if v is AUTO]
 

@@ -15,11 +15,14 @@ The lifted flat plate is the worst case (every bottom contact gets the whole jum
 a belt update moves most of the wall away from the bed, and the loop's steadiness test discards
 windows still in a transient. So both checks warn, not refuse — and a relax time shorter than
 the measured relaxation is only noted while that test is on (dem.steady_wait_windows > 0): it
-then costs at most a discarded window. A one-way case never swaps.
+then costs at most a discarded window. A one-way case never swaps. A relax time fidelity 'auto'
+chose is not noted: its reason already says why it is what it is (conveyor_fidelity._relax_time).
 """
 from __future__ import annotations
 
 import math
+
+from . import fidelity
 
 SEED_RADIUS, SEED_YOUNGS, SEED_DENSITY = 0.016, 1.0e7, 2650.0
 LOSING_JUMP = 0.3  # r: the first one-swap lift that threw particles out of the seed's box (both seeds)
@@ -69,7 +72,7 @@ def check(case: dict, particles: dict) -> str | None:
                     f"particles out of a settled bed in one swap); lower dem.max_jump to "
                     f"{MAX_JUMP * d['max_jump'] / j_eq:.2g} or less")
     short = None
-    if need is None or d["relax_time"] < need:
+    if (need is None or d["relax_time"] < need) and not fidelity.chosen(case, "dem.relax_time"):
         how = (f"more than the {RECORD_S:g} s measured" if need is None else f"{need:.2g} s")
         short = (f"dem.relax_time = {d['relax_time']:g} s is shorter than the bed's measured relaxation after "
                  f"one swap of dem.max_jump = {d['max_jump']:g} r into it ({how}: the load back within 1 % of "

@@ -192,3 +192,48 @@ def test_resume_refuses_settings_chosen_differently(tmp_path):
     with pytest.raises(UserError) as err:
         runner._refuse_changed_choices(out, case)
     assert "--fresh" in str(err.value) and "case_used.toml" in str(err.value)
+
+
+@pytest.mark.parametrize("youngs", ["1.0e7", "5.0e7", "1.0e9"])
+def test_no_preflight_line_holds_autos_own_choices_against_them(tmp_path, youngs):
+    """The seed's scene with a soft, a medium and a stiff bulk: every pre-flight line of the case
+    as auto chose it is information, none a warning or a note (before, dem.max_jump rounded up
+    to 0.079 r kicked the 50 MPa bulk like 0.1504 r of the seed's, past the 0.15 r margin, and the
+    default relax time auto kept was noted as shorter than the measured relaxation)."""
+    from coupler import runner
+
+    case = load_case(write(tmp_path, with_keys(SEED, bulk__youngs_modulus=youngs)))
+    lines = runner.preflight(case)
+    assert not [line for line in lines if line.lower().startswith(("warning", "note"))], lines
+
+
+def test_relax_time_is_autos_choice_with_its_reason(tmp_path):
+    from coupler import swap_limits
+    from coupler.sections import DEM
+
+    ch = choices(load_case(write(tmp_path, SEED)))
+    # kept at the default while the steady-state test discards windows still relaxing
+    assert ch["dem.relax_time"]["value"] == DEM.keys["relax_time"].default
+    assert "steady-state test" in ch["dem.relax_time"]["reason"]
+    # a user's relax time is the user's: the pre-flight still notes it
+    pinned = load_case(write(tmp_path, SEED + "\n[dem]\nrelax_time = 0.01\n", "pinned"))
+    p = pinned["bulk"]
+    assert swap_limits.check(pinned, p).startswith("note: dem.relax_time = 0.01 s")
+    # without the test nothing keeps a relaxing bed out of the average: auto waits the measured relaxation
+    off = load_case(write(tmp_path, SEED + "\n[dem]\nsteady_wait_windows = 0\n", "off"))
+    d, m = off["dem"], off["bulk"]
+    need = swap_limits.relax_needed(swap_limits.equivalent_jump(d["max_jump"], m["youngs_modulus"], m["density"]),
+                                    m["radius"])
+    assert need <= d["relax_time"] < need + 0.01
+    assert swap_limits.check(off, m) is None
+
+
+def test_the_start_up_cost_is_quoted_from_the_benchmark_rows(tmp_path):
+    import csv
+
+    with open(ROOT / "docs" / "fidelity_geometries.csv", newline="") as fh:
+        rows = {(r["geometry"], r["variant"]): float(r["wall_time_s"]) for r in csv.DictReader(fh)}
+    ratios = [t / rows[(g, "auto one-way")] for (g, v), t in rows.items() if v == "auto"]
+    assert len(ratios) == 4  # seed, wide, narrow, steep
+    reason = choices(load_case(write(tmp_path, SEED)))["coupling.startup"]["reason"]
+    assert f"two-way at {min(ratios):.2f}-{max(ratios):.2f} x the one-way wall time" in reason

@@ -304,7 +304,7 @@ BULK = Section("The bulk material: monodisperse spheres filling the load cross-s
 
 # The keys case.fidelity = 'auto' chooses (conveyor_fidelity.py) when the case leaves them out.
 AUTO_DEM = ("timestep", "settle_time", "average_time", "sample_interval", "target_error", "max_average_time",
-            "max_jump")
+            "max_jump", "relax_time")
 CONVEYOR_DEM = Section(DEM.doc, {
     **{k: replace(v, auto=True) if k in AUTO_DEM else v for k, v in DEM.keys.items()},
     "accelerate_time": Key(float, "time with the belt moving before the first window", unit="s", gt=0.0,

@@ -9,14 +9,20 @@ its key, so the summary shows a pinned value beside the rule's. In dependency or
    weight over the trough by its depth under a level surface) — against the particle radius
    (one-way or two-way) and against the linear shell's measured range (a refusal past it).
 
-``dem.relax_time`` is not chosen: the measured relaxation after a swap (coupler/swap_limits.py)
-is that of a flat bed lifted in one swap, the worst case, 0.3-0.7 s; a sagging belt's updates
-mostly move the wall away from the bed, and the steady-state test discards a window still
-relaxing. Waiting the worst case after every update would double a run's DEM time.
+``dem.relax_time`` stays at its default while the steady-state test is on: the measured
+relaxation after a swap (coupler/swap_limits.py) is that of a flat bed lifted in one swap, the
+worst case, 0.3-0.7 s; a sagging belt's updates mostly move the wall away from the bed, and the
+steady-state test discards a window still relaxing. Waiting the worst case after every update
+would double a run's DEM time. Without the test (dem.steady_wait_windows = 0) nothing else keeps
+a relaxing bed out of the average, and auto waits the measured relaxation. Either way the
+pre-flight's relax-time note (swap_limits.check) is not raised against auto's own choice.
 """
 from __future__ import annotations
 
+import csv
+import functools
 import math
+from pathlib import Path
 
 import numpy as np
 
@@ -25,6 +31,7 @@ from adapters.interfaces import RAYLEIGH_LIMIT, rayleigh_time
 from meshes.facets import facets_from_mesh
 
 from .. import belt_section, swap_limits, transfer, trough_beam
+from ..sections import DEM
 from ..errors import CaseError
 from .conveyor_report import mid_sag
 
@@ -49,12 +56,41 @@ ELEMENTS_PER_SPAN, ELEMENTS_ACROSS = 20, 16
 # auto's settings run one-way against two-way): the one-way sag was 4.9 % and 4.4 % too large at
 # 0.78 r and 0.97 r (seed, wide), 1.5 % at 0.49 r (narrow), 1.7 % at 0.80 r on the taut 4 m/s belt
 # (steep); an effect that grows with the sag stays inside the 2 % target below about 0.3 r. Being
-# wrong on the safe side costs little: with the coupled start-up the two-way runs cost 1.05-1.44 x
-# (2.0 x where four iterations were needed).
+# wrong on the safe side costs little: with the coupled start-up the two-way runs cost what
+# startup_cost() reads from the same benchmark's rows.
 ONE_WAY_SAG_PER_RADIUS = 0.3
-# The coupled start-up: two-way at 1.14 x the one-way wall time on three_idlers_quick,
-# bearing loads within their combined standard errors of the rigid start-up's.
-STARTUP_COST = 1.14
+# The rows of benchmarks/fidelity_geometries.py: auto, and auto's settings run one-way, per geometry.
+GEOMETRY_ROWS = Path(__file__).resolve().parents[2] / "docs" / "fidelity_geometries.csv"
+
+
+@functools.lru_cache(maxsize=None)
+def startup_cost(path: Path = GEOMETRY_ROWS) -> dict | None:
+    """Two-way (coupled start-up) over one-way wall time of auto's settings, per geometry of the
+    stored benchmark rows: {geometry: (ratio, iterations)}; None where the rows are not there
+    (an installation without docs/)."""
+    try:
+        with open(path, newline="") as fh:
+            rows = list(csv.DictReader(fh))
+    except OSError:
+        return None
+    wall = {(r["geometry"], r["variant"]): r for r in rows}
+    out = {}
+    for (geo, variant), r in wall.items():
+        one = wall.get((geo, "auto one-way"))
+        if variant == "auto" and r["mode"] == "two-way" and one:
+            out[geo] = (float(r["wall_time_s"]) / float(one["wall_time_s"]), int(r["iterations"]))
+    return out or None
+
+
+def startup_cost_text() -> str:
+    """What auto's reason for the coupled start-up quotes: the measured range of startup_cost()."""
+    got = startup_cost()
+    if not got:
+        return f"the measured cost is in {GEOMETRY_ROWS.name}, not found here"
+    ratios = sorted(r for r, _ in got.values())
+    worst = max(got, key=lambda g: got[g][0])
+    return (f"two-way at {ratios[0]:.2f}-{ratios[-1]:.2f} x the one-way wall time of the same settings on "
+            f"{len(got)} geometries (the most, {worst}, in {got[worst][1]} iterations; docs/{GEOMETRY_ROWS.name})")
 
 
 def _round(x: float, digits: int = 2) -> float:
@@ -119,10 +155,12 @@ def choose(path, case, ch, build_model) -> None:
                 f"a margin under the limit of {100 * RAYLEIGH_LIMIT:g} % (docs/stability.md)")
 
     scale = swap_limits.equivalent_jump(1.0, m["youngs_modulus"], m["density"])
-    ch.set("dem.max_jump", round(min(0.25, swap_limits.MAX_JUMP / scale), 3),
+    # floored to 0.001 r: rounded up it would kick past the margin and be warned about (swap_limits.check)
+    max_jump = ch.set("dem.max_jump", math.floor(1000 * min(0.25, swap_limits.MAX_JUMP / scale)) / 1000,
            f"the measured swap margin: a jump of {swap_limits.MAX_JUMP:g} r of the seed's bulk (half of the "
            f"{swap_limits.LOSING_JUMP:g} r that threw particles out of a settled bed), scaled to this bulk's "
            "launch speed (coupler/swap_limits.py)")
+    _relax_time(ch, d, max_jump, m)
 
     # The pour falls from a region about (solid volume) / (0.22 fill_width L) high.
     fill_h = m["cross_section"] * m["bulk_density"] / m["density"] / (0.22 * m["fill_width"])
@@ -172,14 +210,36 @@ def choose(path, case, ch, build_model) -> None:
     two_way = sag > ONE_WAY_SAG_PER_RADIUS * r
     mode = ch.set("coupling.mode", "two-way" if two_way else "one-way",
                   (f"the predicted sag ({1e3 * sag:.1f} mm) exceeds {ONE_WAY_SAG_PER_RADIUS:g} particle radius "
-                   f"({1e3 * r:.1f} mm): the belt's shape moves sag and loads (one-way sag 1.5-5 % off two-way at "
-                   "0.5-1 radius, benchmarks/fidelity_geometries.py)" if two_way else
+                   f"({1e3 * ONE_WAY_SAG_PER_RADIUS * r:.1f} mm of r = {1e3 * r:.1f} mm): the belt's shape moves sag "
+                   "and loads (one-way sag 1.5-5 % off two-way at 0.5-1 radius, benchmarks/fidelity_geometries.py)"
+                   if two_way else
                    f"the predicted sag ({1e3 * sag:.1f} mm) stays below {ONE_WAY_SAG_PER_RADIUS:g} particle "
-                   f"radius ({1e3 * r:.1f} mm): below it the belt's shape moves sag and loads by less than the 2 % "
+                   f"radius ({1e3 * ONE_WAY_SAG_PER_RADIUS * r:.1f} mm of r = {1e3 * r:.1f} mm): below it the "
+                   "belt's shape moves sag and loads by less than the 2 % "
                    "target (one-way sag 1.5-5 % off at 0.5-1 radius, benchmarks/fidelity_geometries.py)"))
     if mode == "two-way":
         ch.set("coupling.startup", "coupled",
-               f"couple while the belt starts (time spent anyway): two-way at {STARTUP_COST:g} x the one-way cost, "
-               "loads within their error bars of the rigid start-up's (benchmarks/two_way_cost.py)")
+               f"couple while the belt starts (time spent anyway): {startup_cost_text()}; its loads agreed with the "
+               "rigid start-up's within the run-to-run scatter (benchmarks/two_way_cost.py)")
     else:
         ch.set("coupling.startup", "rigid", "one-way: the wall stays as built")
+
+
+def _relax_time(ch, d, max_jump, m) -> None:
+    """dem.relax_time: the default while the steady-state test discards windows still relaxing;
+    without the test the measured relaxation after one swap of dem.max_jump (swap_limits)."""
+    need = swap_limits.relax_needed(swap_limits.equivalent_jump(max_jump, m["youngs_modulus"], m["density"]),
+                                    m["radius"])
+    how = (f"more than the {swap_limits.RECORD_S:g} s measured" if need is None else f"{need:.2g} s")
+    if d["steady_wait_windows"] > 0:
+        default = DEM.keys["relax_time"].default
+        ch.set("dem.relax_time", default,
+               f"the default {default:g} s, not the bed's measured relaxation after one swap of dem.max_jump into "
+               f"it ({how}; a flat bed lifted in one swap, the worst case of an update, {swap_limits.SOURCE}): a "
+               "sagging belt's updates mostly move the wall away from the bed, and the steady-state test discards "
+               f"windows still relaxing (dem.steady_wait_windows = {d['steady_wait_windows']}); waiting the worst "
+               "case after every update would add it to every update's DEM time")
+    else:
+        ch.set("dem.relax_time", swap_limits.RECORD_S if need is None else round(math.ceil(100 * need) / 100, 2),
+               f"the bed's measured relaxation after one swap of dem.max_jump into it ({how}; {swap_limits.SOURCE}): "
+               "with dem.steady_wait_windows = 0 nothing else keeps a relaxing bed out of the average")

@@ -96,8 +96,12 @@ def _ref_points(cell_type: str) -> np.ndarray:
     return out
 
 
-def facets_from_mesh(mesh: ShellMesh, split: str = "coarse", offset: float = 0.0) -> FacetMesh:
-    """Facets of every element, block by block, in global element order."""
+def facets_from_mesh(mesh: ShellMesh, split: str = "coarse", offset: float = 0.0,
+                     reference: ShellMesh | None = None) -> FacetMesh:
+    """Facets of every element, block by block, in global element order. ``reference``: the
+    undeformed mesh of the same cells, whose quads choose the coarse split's diagonals — a
+    displaced wall then has the same facets as the undeformed one (a near-tie between the
+    diagonals of a rectangle must not flip with a swap)."""
     from meshes.shape_functions import shape, shape_grad
 
     if split not in ("coarse", "fine"):
@@ -118,8 +122,9 @@ def facets_from_mesh(mesh: ShellMesh, split: str = "coarse", offset: float = 0.0
             tables = np.broadcast_to(table, (m,) + table.shape)
         else:
             # shorter corner diagonal: fewer slivers on distorted quads
-            d02 = np.linalg.norm(X[:, 2] - X[:, 0], axis=1)
-            d13 = np.linalg.norm(X[:, 3] - X[:, 1], axis=1)
+            X0 = X if reference is None else reference.nodes[cells]
+            d02 = np.linalg.norm(X0[:, 2] - X0[:, 0], axis=1)
+            d13 = np.linalg.norm(X0[:, 3] - X0[:, 1], axis=1)
             tables = np.where((d02 <= d13)[:, None, None], np.array(_SPLITS[("quad", "coarse02")]),
                               np.array(_SPLITS[("quad", "coarse13")]))
         nf = tables.shape[1]
@@ -177,7 +182,10 @@ def _node_normals(mesh: ShellMesh) -> np.ndarray:
     used = np.unique(np.concatenate([b.cells.ravel() for b in mesh.blocks]))
     if np.any(norm[used] < 1e-6):
         bad = used[norm[used] < 1e-6][0]
-        raise FacetError(f"node {bad}: element normals cancel there (inconsistent orientation?)")
+        err = FacetError(f"node {bad}: element normals cancel there (inconsistent orientation, or an element "
+                         "folded onto itself)")
+        err.node = int(bad)
+        raise err
     with np.errstate(invalid="ignore", divide="ignore"):
         return acc / norm[:, None]
 

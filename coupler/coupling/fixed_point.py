@@ -183,8 +183,9 @@ class FixedPointLoop:
                 fn = self.problem.nodal_forces(ff, facets)
             with tm.phase("fe"):
                 sol = self.structure.solve(fn, self_weight=s.self_weight)
-            noise = self._noise(ff, facets, fn, sol, last_factor)
-            res = convergence.residuals(sol.u, u_wall, fn, f_old, noise and noise.displacement,
+            u_fe = self._wall_part(sol.u)
+            noise = self._noise(ff, facets, fn, u_fe, last_factor)
+            res = convergence.residuals(u_fe, u_wall, fn, f_old, noise and noise.displacement,
                                         noise and noise.load)
             passed = res.passed(s.tolerance_displacement, s.tolerance_load)
             entry = {"iteration": it, "residual_displacement": res.displacement, "residual_load": res.load,
@@ -195,7 +196,7 @@ class FixedPointLoop:
                      "samples": ff.n_samples, "w_max_m": float(-sol.u[:, 2].min()),
                      "w_max_wall_m": float(-u_wall[:, 2].min()), "swaps": self.n_swaps,
                      "sim_time_s": dem.step * dem.scene.timestep, "steady": steady, "window": window,
-                     "u_scale_m": float(np.abs(sol.u).max())}
+                     "u_scale_m": float(np.abs(u_fe).max())}
             if self.lost_reference is not None:
                 with tm.phase("io"):
                     entry.update(lost.count(dem.particles("check"), facets, self.lost_reference, s.radius,
@@ -212,8 +213,8 @@ class FixedPointLoop:
             entry["wall_held"] = bool(hold and not (done or last))
             if not (done or last) and not hold:
                 with tm.phase("fe"):  # the accelerator is part of the structure side's update
-                    u_next, w = (sol.u.copy(), 1.0) if it == 1 else self.accelerator.update(
-                        u_wall, sol.u, noise and noise.residual_l2)
+                    u_next, w = (u_fe.copy(), 1.0) if it == 1 else self.accelerator.update(
+                        u_wall, u_fe, noise and noise.residual_l2)
                 entry["relaxation_factor"] = last_factor = w
             elif entry["wall_held"]:
                 entry["relaxation_factor"] = 0.0
@@ -307,9 +308,10 @@ class FixedPointLoop:
                 fn = self.problem.nodal_forces(ff, facets)
             with tm.phase("fe"):
                 sol = self.structure.solve(fn, self_weight=s.self_weight)
-                u_next, w = (sol.u.copy(), 1.0) if k == 1 else self.accelerator.update(u_wall, sol.u, None)
+                u_fe = self._wall_part(sol.u)
+                u_next, w = (u_fe.copy(), 1.0) if k == 1 else self.accelerator.update(u_wall, u_fe, None)
             log.append({"chunk": k, "load_N": float(-ff.mean.sum(axis=0)[2]), "w_max_m": float(-sol.u[:, 2].min()),
-                        "residual_displacement": convergence.displacement_residual(sol.u, u_wall),
+                        "residual_displacement": convergence.displacement_residual(u_fe, u_wall),
                         "relaxation_factor": w, "sim_time_s": self.dem.step * self.dem.scene.timestep})
             facets = self._move_wall(u_wall, u_next, 0)
             u_wall = u_next
@@ -348,7 +350,7 @@ class FixedPointLoop:
                 ff = ff.extended(self.dem.average_forces(chunk, s.sample_interval))
             self.progress.end()
 
-    def _noise(self, ff, facets, fn, sol, last_factor):
+    def _noise(self, ff, facets, fn, u_fe, last_factor):
         """Sampling noise of both residuals from the two half-window loads (two more
         solves with the factorised structure: cheap against a DEM window)."""
         halves = getattr(ff, "halves", None)
@@ -357,8 +359,15 @@ class FixedPointLoop:
         with self.timers.phase("transfer"):
             f_h = [self.problem.linear_nodal_forces(h, facets) for h in halves]
         with self.timers.phase("fe"):
-            u_h = [self.structure.solve(f, self_weight=self.s.self_weight).u for f in f_h]
-        return convergence.half_window_noise(f_h, u_h, fn, sol.u, getattr(ff, "half_samples", None), last_factor)
+            u_h = [self._wall_part(self.structure.solve(f, self_weight=self.s.self_weight).u) for f in f_h]
+        return convergence.half_window_noise(f_h, u_h, fn, u_fe, getattr(ff, "half_samples", None), last_factor)
+
+    def _wall_part(self, u):
+        """The part of the FE displacement the DEM wall takes (the problem says which; all of
+        it by default): the iteration converges on the shape the particles see, not on the
+        belt's slide along a periodic axis, which no wall shows."""
+        part = getattr(self.problem, "wall_displacement", None)
+        return u if part is None else part(u)
 
     def _bed_normals(self):
         """The wall's node normals towards the bed (the problem's mesh, undeformed: the shape

@@ -9,18 +9,24 @@ import numpy as np
 
 from adapters import registry
 from meshes.facets import FacetError, facets_from_mesh, validate_facets
+from meshes.wall_validity import WallProblem, check_wall, close_seam, seam_pairs
 
 from .. import transfer
 from ..coupling.fixed_point import LoopSettings
 from ..errors import MeshError
 
 
-def keep_in_period(fac, scene):
-    """A periodic DEM box is the plate itself: in-plane shell displacements (nm, from
-    friction) would push edge vertices out of it, so they are clipped to the period."""
+def keep_in_period(fac, reference, scene):
+    """Along a periodic axis the wall keeps its undeformed coordinates: the DEM wall must tile
+    the period exactly (closed seam, every vertex inside the box), and a shift along that axis
+    is the belt sliding along itself, which the particles cannot see (its motion along the
+    belt is the wall's surface velocity). The in-plane displacement along the belt can be
+    large — the start-up's drag on a fabric belt (EP800/4, 30 kN) moved the FE belt 8-13 mm
+    against its one axial restraint — and clipping it to the box collapsed the facets at the
+    seam (issue 23). What is dropped moves the surface by u_x x its slope (< 1 mm there)."""
     for ax, per in enumerate(scene.periodic):
         if per:
-            np.clip(fac.vertices[:, :, ax], scene.box[ax, 0], scene.box[ax, 1], out=fac.vertices[:, :, ax])
+            fac.vertices[:, :, ax] = reference.vertices[:, :, ax]
     return fac
 
 
@@ -29,6 +35,22 @@ def validate(fac, box, path_hint):
         validate_facets(fac, box=box)
     except FacetError as exc:
         raise MeshError(f"the belt STL for {path_hint} would be altered by the DEM engine: {exc}") from None
+
+
+def wall_refusal(bad, label, u, mesh) -> str:
+    """One paragraph: which swap, which facet, where, and what to change."""
+    x, y, z = bad.where
+    umax = float(np.abs(u).max()) if u is not None else 0.0
+    if bad.facet >= 0:
+        facet = f"facet {bad.facet} (element {bad.parent})"
+    else:  # -2 - n: belt-mesh node n, where an element folded onto itself
+        facet = "the seam" if bad.kind == "seam" else (f"mesh node {-2 - bad.facet}" if bad.facet <= -2 else "the wall")
+    return (f"the DEM wall for {label} is not valid ({bad.kind}): {facet} at x = {x:.4f} m, y = {y:.4f} m, "
+            f"z = {z:.4f} m — {bad.detail}. The largest displacement of this wall is {1e3 * umax:.3g} mm. The "
+            "run stops before the DEM engine reads it (LIGGGHTS 3.8 aborts on such a wall without a message); "
+            "everything computed so far is in the results folder. What to change: a finer or more even mesh "
+            "there (belt.element_size, belt.idler_layer), smaller swaps (dem.max_jump), or a stiffer/tauter belt "
+            "if the displacement is that large.")
 
 
 def make_dem(case, scene, out: Path, progress):
@@ -100,13 +122,47 @@ class ShellWallProblem:
         self.nodes = mesh.nodes
         self.offset, self.hint = offset, hint
         self._observe, self._guard = observe, guard
+        self._reference = None  # the undeformed wall: every displaced wall is judged against it
+        self._seam = []  # vertex pairs that are one point of the periodic seam
+        self.seam_closed_m = 0.0  # the largest gap between the FE belt's two ends that a wall closed
 
     def wall(self, u, label: str):
+        """The DEM wall of displacement ``u`` (None: undeformed), refused before the DEM
+        engine reads it when it is not a wall the engine reads unaltered."""
         tr, scene = self.case["transfer"], self.scene
-        mesh = self.mesh if u is None else self.mesh.displaced(u)
-        fac = keep_in_period(facets_from_mesh(mesh, split=tr["split"], offset=self.offset), scene)
+        if self._reference is None:
+            ref = facets_from_mesh(self.mesh, split=tr["split"], offset=self.offset)
+            # the undeformed nodes' own coordinates along a periodic axis (the offset's normal
+            # has round-off there: 1e-17 m outside the box is outside)
+            self._reference = keep_in_period(ref, facets_from_mesh(self.mesh, split=tr["split"]), scene)
+            validate(self._reference, scene.box, f"{self.hint}the undeformed wall")
+            self._seam = seam_pairs(self._reference, scene.box, scene.periodic)
+        if u is None:
+            return self._reference
+        try:
+            fac = facets_from_mesh(self.mesh.displaced(self.wall_displacement(u)), split=tr["split"],
+                                   offset=self.offset, reference=self.mesh)
+        except FacetError as exc:  # an element folded so far that its normals cancel
+            n = getattr(exc, "node", None)
+            at = self.mesh.nodes[n] if n is not None else np.full(3, np.nan)
+            raise MeshError(wall_refusal(WallProblem("collapsed", -1 if n is None else -2 - n, -1, tuple(at), str(exc)),
+                                         f"{self.hint}{label}", u, self.mesh)) from None
+        fac = keep_in_period(fac, self._reference, scene)
+        self.seam_closed_m = max(self.seam_closed_m, close_seam(fac, self._seam))
         validate(fac, scene.box, f"{self.hint}{label}")
+        bad = check_wall(fac, self._reference, scene.box, scene.periodic, scene.material.radius)
+        if bad is not None:
+            raise MeshError(wall_refusal(bad, f"{self.hint}{label}", u, self.mesh))
         return fac
+
+    def wall_displacement(self, u):
+        """The displacement the wall takes (keep_in_period): none along a periodic axis."""
+        per = [ax for ax, p in enumerate(getattr(self.scene, "periodic", ()) or ()) if p]
+        if not per:
+            return u
+        u = np.array(u, dtype=float, copy=True)
+        u[:, per] = 0.0
+        return u
 
     def nodal_forces(self, forces, facets):
         if self.case["transfer"]["method"] == "contact":

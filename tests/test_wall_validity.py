@@ -1,0 +1,111 @@
+"""Every DEM wall the coupler writes is valid or refused before LIGGGHTS reads it (issue 23):
+collapsed and inverted facets, the periodic seam, and the in-plane slide of a periodic belt
+that collapsed the seam's facets of a fabric belt during its start-up. No engine runs here:
+the wall is numpy, and the refusal must come before the DEM engine starts."""
+import numpy as np
+import pytest
+
+from adapters.interfaces import DemMaterial, DemScene
+from coupler.errors import MeshError
+from coupler.scenes.common import ShellWallProblem
+from meshes.belt_geometry import belt_mesh
+from meshes.facets import facets_from_mesh
+from meshes.wall_validity import MIN_KEEP, check_wall, quality
+
+R = 0.01  # particle radius of the scene, m
+
+
+def _problem(pitch=1.0, spans=2):
+    bm = belt_mesh(0.8, pitch, spans, 30.0, 0.315, h=0.1, layer=0.04, cell_type="quad9")
+    L = pitch * spans
+    box = np.array([[0.0, L], [-0.6, 0.6], [-0.2, 0.5]])
+    scene = DemScene(box, DemMaterial(R, 2650.0, 1e7, 0.25, 0.4, 0.6, 0.0), 1e-5, periodic=(True, False, False))
+    case = {"transfer": {"split": "coarse", "method": "paper"}}
+    return bm, ShellWallProblem(case, bm.mesh, scene, None, offset=0.006)
+
+
+def test_quality_is_one_for_equilateral_and_zero_for_degenerate():
+    eq = np.array([[[0, 0, 0], [1, 0, 0], [0.5, np.sqrt(3) / 2, 0]]], float)
+    flat = np.array([[[0, 0, 0], [1, 0, 0], [2, 0, 0]]], float)
+    assert quality(eq)[0] == pytest.approx(1.0, abs=1e-12)
+    assert quality(flat)[0] == pytest.approx(0.0, abs=1e-12)
+
+
+@pytest.mark.parametrize("share", [1.0, 0.45])
+def test_a_node_moved_onto_its_neighbour_is_refused_before_the_engine_reads_the_wall(share):
+    # share 1: one node onto the other (the element folds: its normals cancel); 0.45: both
+    # towards each other, 10 % of the edge left, the mid-side node still between them (the
+    # element holds, its facets collapse below MIN_KEEP of their undeformed shape)
+    bm, p = _problem()
+    n = bm.mesh.nodes
+    p.wall(None, "the undeformed belt")
+    # a corner node in mid-span on the centre roll's part moved onto the next corner node
+    # across the belt (along y: a move along the periodic x would not reach the wall)
+    row = np.flatnonzero((np.abs(n[:, 0] - 0.5) < 1e-9) & (np.abs(n[:, 2]) < 1e-9) & (n[:, 1] >= -1e-9))
+    ys = np.unique(np.round(n[row, 1], 9))
+    i = row[np.argmin(np.abs(n[row, 1] - ys[0]))]
+    j = row[np.argmin(np.abs(n[row, 1] - ys[2]))]  # ys[1] is the mid-side node between them
+    u = np.zeros_like(n)
+    u[i] = share * (n[j] - n[i])
+    if share < 1.0:
+        u[j] = -u[i]
+    with pytest.raises(MeshError) as e:
+        p.wall(u, "iteration 2, swap 7")
+    msg = str(e.value)
+    # the clear error names the swap, the problem, the facet and where it is, and what to change
+    assert "iteration 2, swap 7" in msg and "collapsed" in msg and "x = " in msg
+    assert ("mesh node" if share == 1.0 else "facet") in msg
+    assert "belt.element_size" in msg and "dem.max_jump" in msg
+
+
+def test_a_flipped_facet_is_refused_as_inverted():
+    bm, p = _problem()
+    ref = p.wall(None, "undeformed")
+    flipped = facets_from_mesh(bm.mesh, offset=0.006)
+    flipped.vertices = flipped.vertices.copy()
+    flipped.vertices[5] = flipped.vertices[5][[0, 2, 1]]  # same triangle, reversed
+    bad = check_wall(flipped, ref)
+    assert bad is not None and bad.kind == "inverted" and bad.facet == 5
+
+
+def test_a_slide_along_the_periodic_axis_leaves_the_wall_valid_and_unchanged():
+    # What broke the fabric belt (issue 23): the start-up's drag slid the FE belt 8-13 mm
+    # along x against its one axial restraint; clipping that to the box collapsed the facets
+    # of the seam's first element column. Along a periodic axis the wall keeps its coordinate.
+    bm, p = _problem()
+    ref = p.wall(None, "undeformed")
+    u = np.zeros_like(bm.mesh.nodes)
+    u[:, 0] = -0.013  # more than the idler layer's first element (10 mm)
+    fac = p.wall(u, "start-up 1, swap 1")
+    assert np.array_equal(fac.vertices, ref.vertices)
+    assert np.all(p.wall_displacement(u) == 0.0)  # and the iteration does not chase it
+
+
+def test_the_seam_is_closed_where_the_fe_ends_disagree():
+    bm, p = _problem()
+    ref = p.wall(None, "undeformed")
+    n = bm.mesh.nodes
+    u = np.zeros_like(n)
+    # the two end stations of the FE cell sag differently (they are one idler of the DEM cell)
+    u[:, 2] = -0.002 * np.sin(np.pi * n[:, 0] / 2.0) ** 2 - 0.0015 * (n[:, 0] > 1.9) * (n[:, 0] - 1.9) / 0.1
+    fac = p.wall(u, "iteration 1, swap 1")
+    lo = np.abs(ref.vertices[..., 0]) < 1e-12
+    hi = np.abs(ref.vertices[..., 0] - 2.0) < 1e-12
+    z_lo = np.unique(np.round(fac.vertices[..., 2][lo], 12))
+    z_hi = np.unique(np.round(fac.vertices[..., 2][hi], 12))
+    assert np.allclose(np.sort(z_lo), np.sort(z_hi), atol=1e-12)
+    # 1.5 mm apart, and the offset's normal tilted by the last element's slope 0.015 there:
+    # offset x slope^2 = 1.35 um more at most
+    assert p.seam_closed_m == pytest.approx(0.0015, abs=0.006 * 0.015 ** 2)
+
+
+def test_a_linear_range_deflection_passes():
+    # a sag of 3.3 % of the pitch (the linear shell's limit) is far from every refusal
+    bm, p = _problem()
+    p.wall(None, "undeformed")
+    n = bm.mesh.nodes
+    u = np.zeros_like(n)
+    u[:, 2] = -0.033 * np.sin(np.pi * n[:, 0]) ** 2
+    fac = p.wall(u, "iteration 1, swap 1")
+    keep = quality(fac.vertices) / quality(p.wall(None, "undeformed").vertices)
+    assert keep.min() > MIN_KEEP

@@ -36,8 +36,10 @@ _EOF = None  # what the reader thread queues when LIGGGHTS' stdout closes
 
 
 def find_executable(executable: str) -> str | None:
+    """The binary a name on PATH or a path stands for; None unless it is an executable file
+    (a folder is executable to os.access, and starting one fails only inside the run)."""
     return shutil.which(executable) if os.sep not in executable else (
-        executable if os.access(executable, os.X_OK) else None)
+        executable if os.path.isfile(executable) and os.access(executable, os.X_OK) else None)
 
 
 class LiggghtsProcess:

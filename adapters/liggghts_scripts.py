@@ -116,17 +116,38 @@ def _primes_after(n: int, count: int) -> list[int]:
     return out
 
 
+# The particle templates' and the distribution's seeds as every run has had them: a case seed
+# that is none of them keeps them, so a run repeats its earlier numbers exactly.
+TEMPLATE_SEEDS_AFTER, DISTRIBUTION_SEED = 15485863, 32452843
+
+
+def insertion_seeds(insert_seed: int, n_templates: int) -> tuple[list[int], int]:
+    """(template seeds, distribution seed) for an insertion seeded with ``insert_seed``: primes
+    > 10000, all different from each other and from ``insert_seed`` (3.8 aborts at set-up when
+    any two of one insertion's seeds are equal). Each steps to the next prime past a taken one."""
+    taken, templates, k = {insert_seed}, [], TEMPLATE_SEEDS_AFTER
+    while len(templates) < n_templates:
+        k = _primes_after(k, 1)[0]
+        if k not in taken:
+            templates.append(k)
+            taken.add(k)
+    dist = DISTRIBUTION_SEED
+    while dist in taken:
+        dist = _primes_after(dist, 1)[0]
+    return templates, dist
+
+
 def pour(scene: DemScene) -> list[str]:
     m, r = scene.material, scene.fill_region
     sizes = m.sizes()
-    seeds = _primes_after(15485863, len(sizes))
+    seeds, dist_seed = insertion_seeds(scene.seed, len(sizes))
     templates = [f"fix pts{i} all particletemplate/sphere {seeds[i]} atom_type 1 density constant {m.density:.9g} "
                  f"radius constant {rad:.9g}" for i, (rad, _) in enumerate(sizes)]
     mix = " ".join(f"pts{i} {f:.9g}" for i, (_, f) in enumerate(sizes))  # mass fractions
     return [
         f"region fill block {r[0,0]:.9g} {r[0,1]:.9g} {r[1,0]:.9g} {r[1,1]:.9g} {r[2,0]:.9g} {r[2,1]:.9g} units box",
         *templates,
-        f"fix pdd all particledistribution/discrete 32452843 {len(sizes)} {mix}",
+        f"fix pdd all particledistribution/discrete {dist_seed} {len(sizes)} {mix}",
         f"fix ins all insert/pack seed {scene.seed} distributiontemplate pdd insert_every once "
         # In a periodic box all_in would keep every centre r away from the seams and leave
         # a gap in the poured bed there; periodic insertion wraps particles instead.

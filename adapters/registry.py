@@ -8,6 +8,7 @@ FE engine is missing, and a new engine is one entry here.
 from __future__ import annotations
 
 import importlib
+import os
 
 from .engine_error import EngineError
 
@@ -43,7 +44,9 @@ def dem_preflight(name: str, executable: str, ranks: int, where: str, launcher: 
         from .liggghts_process import find_executable
 
         if find_executable(executable) is None:
-            raise EngineError("LIGGGHTS", f"the binary '{executable}' ({where}) was not found. Install it "
+            what = ("is a folder, not an executable file" if os.path.isdir(executable) else
+                    "is not executable" if os.path.exists(executable) else "was not found")
+            raise EngineError("LIGGGHTS", f"the binary '{executable}' ({where}) {what}. Install it "
                               "with 'apt-get install liggghts' (./setup.sh does), or set dem.executable to "
                               "the path of a LIGGGHTS 3.8 binary.")
         if ranks > 1 and shutil.which(launcher) is None:

@@ -379,11 +379,14 @@ def baseline_table(params: dict) -> dict:
     }
 
 
-def format_baseline_table(table: dict, simulated: dict | None = None, simulated_se: dict | None = None) -> str:
+def format_baseline_table(table: dict, simulated: dict | None = None, simulated_se: dict | None = None,
+                          seed_columns: bool = True, simulated_label: str = "simulation",
+                          se_label: str = "± standard error", se_note: str | None = None) -> str:
     """Plain-text report of :func:`baseline_table`, with the bearing loads side by side:
     this model (Krause/Hettler type, reconstruction), Table 1's Krause/Hettler and FEM–DEM
-    rows, and optionally ``simulated`` (a dict with the Table 1 keys, e.g. one station of
-    ``coupler.bearing_loads.bearing_loads``)."""
+    rows (``seed_columns``: only where the scene is the seed's), and optionally ``simulated``
+    (a dict with the Table 1 keys, e.g. one station of ``coupler.bearing_loads.bearing_loads``)
+    with its errors ``simulated_se`` (column ``se_label``, explained by ``se_note``)."""
     d, v, s, kh = table["din22101"], table["vdi2341"], table["sag"], table["krause_hettler"]
     L = ["Analytic baselines (SI units)",
          f"DIN 22101: b = {d['b']:.3f} m, A1 = {d['A1']:.5f} m², A2 = {d['A2']:.5f} m² "
@@ -399,16 +402,19 @@ def format_baseline_table(table: dict, simulated: dict | None = None, simulated_
          f"{100 * kh['centre_share']:.1f} % of the vertical load, wing outer/inner split "
          f"{kh['wing_outer_share']:.2f}",
          ""]
-    cols = [("this model (K/H type)", kh["bearing"]), ("Table 1 Krause/Hettler", SEED_TABLE1["krause_hettler"]),
-            ("Table 1 FEM-DEM", SEED_TABLE1["fem_dem"])]
+    cols = [("this model (K/H type)", kh["bearing"])]
+    if seed_columns:
+        cols += [("Table 1 Krause/Hettler", SEED_TABLE1["krause_hettler"]), ("Table 1 FEM-DEM", SEED_TABLE1["fem_dem"])]
     if simulated is not None:
-        cols.append(("simulation", simulated))
+        cols.append((simulated_label, simulated))
     if simulated_se is not None:
-        cols.append(("± standard error", simulated_se))
-    L.append(f"{'bearing load [N]':<18}" + "".join(f"{n:>24}" for n, _ in cols))
+        cols.append((se_label, simulated_se))
+    w = [max(24, len(n) + 2) for n, _ in cols]
+    L.append(f"{'bearing load [N]':<18}" + "".join(f"{n:>{wi}}" for (n, _), wi in zip(cols, w)))
     for key in TABLE1_KEYS:
-        L.append(f"{key:<18}" + "".join(f"{float(c[key]):>24.1f}" if key in c else f"{'-':>24}" for _, c in cols))
+        L.append(f"{key:<18}" + "".join(f"{float(c[key]):>{wi}.1f}" if c.get(key) is not None else f"{'-':>{wi}}"
+                                         for (_, c), wi in zip(cols, w)))
     if simulated_se is not None:
-        L.append("standard error: 1 sigma of the window mean from the force samples' time series, "
+        L.append(se_note or "standard error: 1 sigma of the window mean from the force samples' time series, "
                  "autocorrelation accounted for (coupler/statistics.py)")
     return "\n".join(L)

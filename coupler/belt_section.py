@@ -64,6 +64,9 @@ PRESETS = {
 }
 
 
+MAX_MEMBRANE, MAX_BENDING, MAX_SHEAR = 5e9, 3e5, 2e9  # N/m, N m, N/m: [measured] bounds, see there
+
+
 def _k(type_, doc, unit="", **kw):
     return Key(type_, doc, default=None, unit=unit, **kw)
 
@@ -100,18 +103,23 @@ SECTION = Section("Belt section (stiffness per width about the mid-surface); doc
     "rubber_modulus": _k(float, "steel_cord, fabric: Young's modulus of the cover and matrix rubber",
                          "Pa", gt=0.0, max=1e9),
     "rubber_poisson": _k(float, "steel_cord, fabric: Poisson ratio of the rubber", min=0.0, max=0.5),
-    # measured
-    "membrane_L": _k(float, "measured: uniaxial membrane stiffness along L (E_L t)", "N/m", gt=0.0),
-    "membrane_T": _k(float, "measured: uniaxial membrane stiffness across (E_T t)", "N/m", gt=0.0),
-    "membrane_shear": _k(float, "measured: in-plane shear stiffness (G_LT t)", "N/m", gt=0.0),
-    "bending_L": _k(float, "measured: bending stiffness of a strip along L (EI per width)", "N m", gt=0.0),
-    "bending_T": _k(float, "measured: bending stiffness of a strip across (EI per width)", "N m", gt=0.0),
+    # measured. Bounds: a solid steel sheet of 25 mm (E t = 5e9 N/m, E t^3/12 = 2.7e5 N m, kappa G t =
+    # 1.7e9 N/m) is stiffer than any belt; the strongest, ST10000, has E_L t ~ 8e8 N/m, D11 ~ 5e3 N m.
+    "membrane_L": _k(float, "measured: uniaxial membrane stiffness along L (E_L t)", "N/m", gt=0.0,
+                     max=MAX_MEMBRANE),
+    "membrane_T": _k(float, "measured: uniaxial membrane stiffness across (E_T t)", "N/m", gt=0.0,
+                     max=MAX_MEMBRANE),
+    "membrane_shear": _k(float, "measured: in-plane shear stiffness (G_LT t)", "N/m", gt=0.0, max=MAX_MEMBRANE),
+    "bending_L": _k(float, "measured: bending stiffness of a strip along L (EI per width)", "N m", gt=0.0,
+                    max=MAX_BENDING),
+    "bending_T": _k(float, "measured: bending stiffness of a strip across (EI per width)", "N m", gt=0.0,
+                    max=MAX_BENDING),
     "bending_twist": _k(float, "measured: twisting stiffness D66 (M_LT per engineering twist 2 k_LT)",
-                        "N m", gt=0.0),
+                        "N m", gt=0.0, max=MAX_BENDING),
     "shear_13": _k(float, "measured: transverse shear stiffness Q_L / gamma_L (correction included)",
-                   "N/m", gt=0.0),
+                   "N/m", gt=0.0, max=MAX_SHEAR),
     "shear_23": _k(float, "measured: transverse shear stiffness Q_T / gamma_T (correction included)",
-                   "N/m", gt=0.0),
+                   "N/m", gt=0.0, max=MAX_SHEAR),
 })
 
 _COVERS = ("top_cover", "bottom_cover", "rubber_modulus", "rubber_poisson")

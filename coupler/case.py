@@ -23,6 +23,11 @@ def case_file(case_dir) -> Path:
 def load_case(case_dir) -> dict:
     """Read and validate CASE_DIR/case.toml; returns {section: {key: value}} plus '_path'/'_dir'."""
     path = case_file(case_dir)
+    try:
+        path.is_file()  # a folder the user may not enter raises here, not 'no such file'
+    except OSError as exc:
+        raise CaseError(case_dir, "CASE_DIR", str(case_dir), "a folder you may read and enter, holding case.toml",
+                        f"no access ({exc.strerror}; see its permissions: ls -ld {case_dir})") from None
     if not Path(case_dir).is_dir():
         raise CaseError(case_dir, "CASE_DIR", str(case_dir), "a folder holding case.toml",
                         "no such folder")
@@ -73,6 +78,9 @@ def sections(kind: str) -> dict:
 def _check_dem(path, c):
     """Rules on the shared [dem] section that tie keys together."""
     d = c["dem"]
+    from .beds import check as check_beds
+
+    check_beds(path, c)
     if d["sample_interval"] > d["average_time"]:
         raise CaseError(path, "dem.sample_interval", d["sample_interval"],
                         f"at most dem.average_time = {d['average_time']:g} s")

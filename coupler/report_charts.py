@@ -24,8 +24,9 @@ def plot_bearing_loads(out: Path) -> Path | None:
 
     se = s.get("bearing_loads_middle_station_se_N") or {}
     base = s.get("baselines", {})
-    t1 = base.get("seed_table1_N", {})
-    series = [("this run (± 2 SE)", sim, se),
+    t1 = base.get("seed_table1_N", {}) if base.get("seed_table1_applies", True) else {}
+    n = (s.get("beds") or {}).get("combined", 1)
+    series = [(f"mean of {n} beds (± 2 SE)" if n >= 2 else "this run (± 2 SE, this bed's window only)", sim, se),
               ("Krause/Hettler type, our reconstruction", base.get("krause_hettler_reconstruction_N"), None),
               ("seed Table 1, Krause/Hettler", t1.get("krause_hettler"), None),
               ("seed Table 1, FEM–DEM", t1.get("fem_dem"), None)]

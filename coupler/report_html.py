@@ -70,23 +70,60 @@ def case_parameters(case: dict, kind: str) -> list[dict]:
     return sections
 
 
+ONE_BED = "this bed's window only"
+
+
 def bearing_table(s: dict) -> dict | None:
-    """Middle-station bearing loads ± SE beside the one-way answer, the baseline and Table 1."""
+    """Middle-station bearing loads ± SE beside the one-way answer, the baseline and Table 1
+    (the seed's scene only); labelled by how many beds the numbers are of."""
     sim = s.get("bearing_loads_middle_station_N")
     if not sim:
         return None
     se = s.get("bearing_loads_middle_station_se_N") or {}
     base = s.get("baselines", {})
-    t1 = base.get("seed_table1_N", {})
-    cols = [("one-way (iteration 1)", s.get("metrics", {}).get("one_way_bearing_loads_middle_N") or {}),
-            ("Krause/Hettler type (our reconstruction)", base.get("krause_hettler_reconstruction_N") or {}),
-            ("seed Table 1, Krause/Hettler", t1.get("krause_hettler") or {}),
-            ("seed Table 1, FEM–DEM", t1.get("fem_dem") or {})]
+    t1 = base.get("seed_table1_N", {}) if base.get("seed_table1_applies", True) else {}
+    beds = s.get("beds") or {}
+    n = beds.get("combined", 1)
+    if n >= 2:
+        out = beds.get("outputs") or {}
+        stat = lambda k: out.get(f"bearing_loads_middle_station_N.{k}") or {}  # noqa: E731
+        iv = lambda v: "–" if not v else f"{v[0]:.1f} … {v[1]:.1f}"  # noqa: E731
+        cols = [("between-bed sd", {k: stat(k).get("between_bed_sd") for k in TABLE1_KEYS}, ".2f"),
+                ("window SE (rms)", {k: stat(k).get("within_window_se") for k in TABLE1_KEYS}, ".2f"),
+                ("95 % interval", {k: iv(stat(k).get("interval_95")) for k in TABLE1_KEYS}, "")]
+        head = (f"mean of {n} beds", f"± 1 SE, {n} beds combined")
+        note = (f"Every value is the mean over {n} independent beds (insertion seeds "
+                f"{', '.join(str(beds['seeds'][i]) for i in beds.get('done', []))}); SE = between-bed sd / √N, at "
+                "least the windows' √(mean se²/N); the 95 % interval uses Student t with N − 1 degrees of freedom.")
+    else:
+        scatter = (s.get("bed_scatter") or {}).get("typical_sd") or {}
+        cols = [("typical bed-to-bed sd (measured)", {k: scatter.get(k) for k in TABLE1_KEYS}, ".2f")]
+        head = ("this run", f"± 1 SE, {ONE_BED}")
+        note = (f"SE: {ONE_BED} — 1 σ of its last window's mean from the force samples, autocorrelation accounted "
+                "for; it does not contain the scatter between particle beds. The typical bed-to-bed sd was measured "
+                f"on {'; '.join((s.get('bed_scatter') or {}).get('source') or ['another run'])}; set dem.beds = 2 "
+                "or more for error bars that contain it.")
+    cols += [("one-way (iteration 1)", s.get("metrics", {}).get("one_way_bearing_loads_middle_N") or {}, ".1f"),
+             ("Krause/Hettler type (our reconstruction)", base.get("krause_hettler_reconstruction_N") or {}, ".1f")]
+    if t1:
+        cols += [("seed Table 1, Krause/Hettler", t1.get("krause_hettler") or {}, ".1f"),
+                 ("seed Table 1, FEM–DEM", t1.get("fem_dem") or {}, ".1f")]
     rows = []
     for k in TABLE1_KEYS:
         rows.append({"key": k, "sim": f"{sim[k]:.1f}", "se": f"{se[k]:.2f}" if se.get(k) is not None else "–",
-                     "others": [f"{c[k]:.1f}" if c.get(k) is not None else "–" for _, c in cols]})
-    return {"columns": [c for c, _ in cols], "rows": rows}
+                     "others": [("–" if c.get(k) is None else f"{c[k]:{f}}") for _, c, f in cols]})
+    if base.get("seed_table1_note"):
+        note += " " + base["seed_table1_note"][0].upper() + base["seed_table1_note"][1:] + "."
+    return {"columns": [c for c, _, _ in cols], "rows": rows, "sim_label": head[0], "se_label": head[1],
+            "note": note}
+
+
+def beds_rows(s: dict) -> list[dict]:
+    """A multi-bed run's beds: seed, status, and where each one's own report is."""
+    beds = s.get("beds") or {}
+    return [{"bed": r["bed"], "seed": r["seed"], "status": r["status"], "error": r.get("error") or "",
+             "report": f"{r['folder']}/report.html", "time": _num(r.get("wall_time_s"), 3)}
+            for r in beds.get("runs") or []] if beds.get("combined", 1) >= 2 else []
 
 
 def sag_rows(s: dict) -> list[dict]:
@@ -95,7 +132,9 @@ def sag_rows(s: dict) -> list[dict]:
         return []
     se = m.get("sag_mid_span_se_m")
     mm = lambda v: "–" if v is None else f"{1e3 * v:.2f}"  # noqa: E731
-    return [{"what": "mid-span sag, coupled", "value": mm(m["sag_mid_span_m"]) + (f" ± {mm(se)}" if se else ""),
+    n = (s.get("beds") or {}).get("combined", 1)
+    which = f"mean of {n} beds ± 1 SE combined" if n >= 2 else f"± 1 SE, {ONE_BED}"
+    return [{"what": f"mid-span sag, coupled ({which})", "value": mm(m["sag_mid_span_m"]) + (f" ± {mm(se)}" if se else ""),
              "unit": "mm"},
             {"what": "string value q a²/(8T)", "value": mm(m.get("sag_string_qa2_8T_m")), "unit": "mm"},
             {"what": "sag / string value", "value": _num(m.get("sag_over_string"), 3), "unit": ""},
@@ -165,6 +204,7 @@ def context(out: Path) -> dict:
             "started": s.get("started", ""), "error": s.get("error"),
             "description": case.get("case", {}).get("description", ""),
             "parameters": case_parameters(case, kind), "bearing": bearing_table(s), "sag": sag_rows(s),
+            "beds": beds_rows(s),
             "plate": plate_rows(s), "history": history_rows(history),
             "converged": s.get("converged"), "ended_by": s.get("ended_by"), "timings": timings,
             "dem_timing": dem_timing_rows(s),

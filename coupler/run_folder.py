@@ -18,7 +18,7 @@ from .errors import UserError
 LOCK = ".coupler.lock"
 # What a run writes at the top of its folder; anything else there is not the coupler's.
 RESULT_SUFFIXES = (".csv", ".png", ".xdmf", ".h5", ".vtu", ".pvd", ".json", ".txt", ".toml", ".html")
-WORK_DIRS = ("dem",)  # the engines' working areas, removed before a run starts
+WORK_DIRS = ("dem", "beds")  # the engines' working areas and a multi-bed run's beds, removed before a run starts
 
 
 class RunFolder:

@@ -5,6 +5,7 @@ import errno
 import os
 import platform
 import shutil
+import sys
 import time
 import traceback
 from pathlib import Path
@@ -36,6 +37,7 @@ def preflight(case: dict) -> list[str]:
                         f"<= {RAYLEIGH_LIMIT * t_r:.3g} s, for these particles (the limit is "
                         f"{RAYLEIGH_LIMIT_SOURCE})",
                         f"value {d['timestep']:g} s = {100 * frac:.0f} % of the Rayleigh time")
+    given = d["executable"]
     if os.sep in d["executable"] and not os.path.isabs(d["executable"]):
         # the engine starts in its own working folder: a relative path must not move with it
         d["executable"] = os.path.abspath(d["executable"])
@@ -56,8 +58,8 @@ def preflight(case: dict) -> list[str]:
     if said:
         lines.append(said)
     _check_launcher_args(case["_path"], d)
-    registry.dem_preflight(d["engine"], d["executable"], d["ranks"], f"dem.executable in {case['_path']}",
-                           d["launcher"])
+    registry.dem_preflight(d["engine"], d["executable"], d["ranks"], f"dem.executable = {given!r} in "
+                           f"{case['_path']}", d["launcher"])
     return lines
 
 
@@ -110,6 +112,10 @@ def run_case(case_dir: Path, out: Path | None = None, quiet: bool = False, resum
                         "checkpoints; resumable kinds: conveyor); run it again without --resume.")
     if resume:
         _refuse_changed_choices(out, case)
+    if case["dem"].get("beds", 1) > 1:  # independent beds: each a run of its own, combined (coupler/beds.py)
+        from .beds import run_beds
+
+        return run_beds(case, checks, out, quiet, resume=resume, fresh=fresh)
     with RunFolder(out, resume=resume):
         return _run(case, checks, out, quiet, Checkpoints(out, case["_path"]).load() if resume else None)
 

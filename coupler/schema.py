@@ -47,12 +47,10 @@ class Key:
         parts = [t]
         if self.choices:
             parts.append("one of " + ", ".join(repr(c) for c in self.choices))
-        if self.gt is not None:
-            parts.append(f"> {self.gt:g}")
-        if self.min is not None:
-            parts.append(f">= {self.min:g}")
-        if self.max is not None:
-            parts.append(f"<= {self.max:g}")
+        bounds = [f"{op} {v:g}" for op, v in ((">", self.gt), (">=", self.min), ("<=", self.max)) if v is not None]
+        if bounds and self.type is list:  # a list's bounds hold for each of its numbers
+            bounds[0] = "each " + bounds[0]
+        parts += bounds
         if self.unit:
             parts.append(f"in {self.unit}")
         return ", ".join(parts)
@@ -77,6 +75,8 @@ def _check_value(path, name, key: Key, value):
             if key.item is float and isinstance(v, (int, float)) and not isinstance(v, bool):
                 if not math.isfinite(v):
                     raise CaseError(path, name, value, key.allowed(), "a value that is not a finite number")
+                if _out_of_range(key, v):  # a list's bounds hold for each of its numbers
+                    raise CaseError(path, name, value, key.allowed(), f"the value {v!r} out of its range")
                 continue
             if key.item and not isinstance(v, key.item):
                 raise CaseError(path, name, value, key.allowed())
@@ -86,10 +86,14 @@ def _check_value(path, name, key: Key, value):
     if key.choices and value not in key.choices:
         raise CaseError(path, name, value, key.allowed())
     if key.type in (int, float):
-        if (key.min is not None and value < key.min) or (key.max is not None and value > key.max) \
-                or (key.gt is not None and value <= key.gt) or not math.isfinite(value):
+        if _out_of_range(key, value) or not math.isfinite(value):
             raise CaseError(path, name, value, key.allowed(), f"value {value!r} out of its range")
     return value
+
+
+def _out_of_range(key: Key, v) -> bool:
+    return (key.min is not None and v < key.min) or (key.max is not None and v > key.max) \
+        or (key.gt is not None and v <= key.gt)
 
 
 def validate(path, data: dict, sections: dict[str, Section], fidelity: str = "fixed") -> dict:

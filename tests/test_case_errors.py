@@ -231,8 +231,10 @@ def test_a_truncated_force_dump_is_an_engine_error_naming_the_file(tmp_path):
 @pytest.mark.parametrize("edit, needles", [
     # sizes that cannot fit: refused by `check` with the estimate, before anything is allocated
     (lambda t: re.sub(r"\nelement_size = \S+", "\nelement_size = 1e-5", t), ["(size)", "GB", "dofs"]),
-    (lambda t: re.sub(r"\nsettle_time = \S+", "\nsettle_time = 1e9", t), ["case.max_wall_hours", "h of DEM"]),
-    (lambda t: re.sub(r"\naverage_time = \S+", "\naverage_time = 1e4", t), ["dem.sample_interval", "dump files"]),
+    # (simulated times inside their bound of an hour, dem.* <= 3600 s, that the budget still refuses)
+    (lambda t: re.sub(r"\nsettle_time = \S+", "\nsettle_time = 3000", t).replace(
+        "[case]\n", "[case]\nmax_wall_hours = 1\n"), ["case.max_wall_hours", "h of DEM"]),
+    (lambda t: re.sub(r"\naverage_time = \S+", "\naverage_time = 3000", t), ["dem.sample_interval", "dump files"]),
     # geometry that cannot hold the load
     (lambda t: re.sub(r"\ncross_section = \S+", "\ncross_section = 1.0", t),
      ["bulk.cross_section", "what this trough holds"]),

@@ -14,7 +14,8 @@ from coupler.case import sections
 from coupler.cli import main
 
 BASES = {"conveyor": ROOT / "cases" / "three_idlers_quick" / "case.toml",
-         "plate_validation": ROOT / "cases" / "beam_validation_quick" / "case.toml"}
+         "plate_validation": ROOT / "cases" / "beam_validation_quick" / "case.toml",
+         "test_rig": ROOT / "cases" / "test_rig_quick" / "case.toml"}
 HOSTILE = [float("nan"), float("inf"), -float("inf"), -1.0, 0, 1e300, -1e300, "text", [1.5], True, 10**30]
 
 
@@ -73,3 +74,142 @@ def test_hostile_case_gets_an_answer_not_a_traceback(tmp_path, name, payload):
     if code == 2:
         msg = err.getvalue().strip()
         assert msg.startswith("error:") and "Traceback" not in msg and "\n" not in msg, (name, msg)
+
+
+# ---------------------------------------------------------------- every number has a physical bound
+
+
+def number_keys():
+    out = []
+    for kind in BASES:
+        for sec, section in sections(kind).items():
+            for k, key in section.keys.items():
+                if key.type in (int, float) or (key.type is list and key.item in (int, float)):
+                    out.append((kind, sec, k, key))
+    return out
+
+
+NUMBER_KEYS = number_keys()
+
+
+def answer(tmp_path, kind, changes: dict, base_text=None):
+    """`coupler check` of the kind's base case with ``changes`` {'sec.key': value}: (exit code, stderr)."""
+    data = tomllib.loads(base_text or BASES[kind].read_text())
+    for dotted, v in changes.items():
+        sec, k = dotted.split(".")
+        data.setdefault(sec, {})[k] = v
+    (tmp_path / "case.toml").write_text(toml_text(data))
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        code = main(["check", str(tmp_path)])
+    return code, err.getvalue().strip()
+
+
+def test_every_number_key_has_an_upper_bound():
+    """Stated in `coupler keys` (Key.allowed); a seed's bound is LIGGGHTS' int, checked with its primality."""
+    unbounded = [f"{kind}: {sec}.{k}" for kind, sec, k, key in NUMBER_KEYS if key.max is None
+                 and not (k == "seed" and "2147483647" in key.doc)]
+    assert not unbounded, unbounded
+    assert all("<=" in key.allowed() for kind, sec, k, key in NUMBER_KEYS if k != "seed")
+
+
+@pytest.mark.parametrize("kind,sec,k,key", NUMBER_KEYS, ids=[f"{c[0]}-{c[1]}.{c[2]}" for c in NUMBER_KEYS])
+def test_a_huge_number_is_refused_naming_its_key(tmp_path, kind, sec, k, key):
+    huge = 10**30 if key.type is int else [1e300] if key.type is list else 1e300
+    code, msg = answer(tmp_path, kind, {f"{sec}.{k}": huge})
+    assert code == 2 and f"key '{sec}.{k}'" in msg, msg
+
+
+# Inputs a corpus of a thousand generated typos found slipping through `check` (a run then died inside
+# PETSc or LIGGGHTS, or the refusal named another key): each is refused, naming the key the user wrote.
+SLIPPED = [
+    ("conveyor", {"belt.tension": 1e300}, "'belt.tension'", "<= 1e+07, in N"),
+    ("test_rig", {"rig.tension": 1e300}, "'rig.tension'", "<= 1e+07, in N"),
+    ("plate_validation", {"plate.youngs_modulus": 1e300}, "'plate.youngs_modulus'", "<= 1e+12, in Pa"),
+    ("conveyor", {"dem.executable": "./"}, "dem.executable = './'", "is a folder, not an executable file"),
+    ("plate_validation", {"dem.executable": "./"}, "dem.executable = './'", "is a folder, not an executable file"),
+    ("conveyor", {"belt.idler_layer": 1e-7}, "'belt.idler_layer'", ">= 0.005, <= 5, in m"),
+    ("conveyor", {"belt.idler_layer": 0.02}, "'belt.idler_layer'", "at least half belt.element_size (0.025 m"),
+    ("test_rig", {"rig.frame_layer": 1e-7}, "'rig.frame_layer'", ">= 0.005"),
+    ("test_rig", {"rig.frame_layer": 0.02}, "'rig.frame_layer'", "at least half rig.element_size"),
+    ("conveyor", {"coupling.tolerance_displacement": 1e300}, "'coupling.tolerance_displacement'", "<= 1"),
+    ("conveyor", {"coupling.tolerance_load": 1e300}, "'coupling.tolerance_load'", "<= 1"),
+    ("plate_validation", {"coupling.tolerance_load": 1e300}, "'coupling.tolerance_load'", "<= 1"),
+    ("conveyor", {"dem.silence_timeout": 1e300}, "'dem.silence_timeout'", "<= 604800, in s"),
+    ("conveyor", {"case.max_wall_hours": 1e300}, "'case.max_wall_hours'", "<= 8760, in h"),
+    ("test_rig", {"case.max_wall_hours": 1e300}, "'case.max_wall_hours'", "<= 8760, in h"),
+    ("conveyor", {"belt.roll_gap": 1e300}, "'belt.roll_gap'", "<= 0.1, in m"),
+    # a gap within its bound that leaves the wing rolls off the belt: the gap is named, not the centre roll
+    ("conveyor", {"belt.roll_gap": 0.09, "belt.width": 0.45}, "'belt.roll_gap'",
+     "less than (belt.width - belt.centre_roll) / 2 = 0.0675 m"),
+    ("conveyor", {"belt.centre_roll": 0.9}, "'belt.centre_roll'", "less than the belt width 0.8 m"),
+    ("test_rig", {"rig.roll_gap": 0.09, "belt.width": 0.4}, "'rig.roll_gap'", "less than belt.width - rig.centre_roll"),
+]
+
+
+@pytest.mark.parametrize("kind,changes,key,allowed", SLIPPED, ids=[f"{c[0]}-{c[1]}" for c in SLIPPED])
+def test_the_inputs_that_slipped_through_are_refused_by_check(tmp_path, kind, changes, key, allowed):
+    code, msg = answer(tmp_path, kind, changes)
+    assert code == 2 and key in msg and allowed in msg, msg
+    assert msg.startswith("error:") and "Traceback" not in msg and "\n" not in msg
+
+
+def test_the_bounds_refuse_nothing_shipped():
+    """Every shipped case passes `check`, every run of every shipped study its validation."""
+    from coupler.study.runs import prepare
+    from coupler.study.spec import load_study
+
+    for case in sorted((ROOT / "cases").glob("*/case.toml")):
+        err = io.StringIO()
+        with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+            code = main(["check", str(case.parent)])
+        assert code == 0, (case, err.getvalue())
+    for study in sorted((ROOT / "studies").glob("*/study.toml")):
+        assert prepare(load_study(study.parent), write=False)
+
+
+def test_a_case_folder_the_user_cannot_enter_is_a_clear_error(tmp_path, monkeypatch):
+    """The operating system refuses to look inside the folder (simulated: this may run as root)."""
+    import errno
+    import pathlib
+
+    real = pathlib.Path.is_file
+
+    def refused(self):
+        if self.name == "case.toml":
+            raise PermissionError(errno.EACCES, "Permission denied", str(self))
+        return real(self)
+
+    monkeypatch.setattr(pathlib.Path, "is_file", refused)
+    code, msg = answer(tmp_path, "plate_validation", {})
+    assert code == 2 and f"error: {tmp_path}: key 'CASE_DIR' has no access (Permission denied" in msg, msg
+    assert "\n" not in msg
+
+
+def test_an_unreadable_case_folder_for_real(tmp_path):
+    """chmod 000 for a user the permissions bind (root: run as 'nobody' through setpriv)."""
+    import os
+    import shutil
+    import subprocess
+    import sys
+    import tempfile
+
+    prefix = []
+    if os.geteuid() == 0:
+        if shutil.which("setpriv") is None:
+            pytest.skip("root without setpriv: permissions do not bind")
+        prefix = ["setpriv", "--reuid=65534", "--regid=65534", "--clear-groups"]
+    top = tempfile.mkdtemp(prefix="coupler-noread-", dir="/tmp")  # a place 'nobody' may pass through
+    try:
+        os.chmod(top, 0o755)
+        d = os.path.join(top, "case")
+        os.mkdir(d)
+        shutil.copy(BASES["plate_validation"], d)
+        os.chmod(d, 0)
+        res = subprocess.run(prefix + [sys.executable, "-m", "coupler", "check", d], capture_output=True, text=True,
+                             timeout=120, env=dict(os.environ, PYTHONPATH=str(ROOT), HOME=top), cwd=top)
+        assert res.returncode == 2 and "Traceback" not in res.stderr, res.stderr
+        assert f"{d}: key 'CASE_DIR' has no access (Permission denied" in res.stderr
+    finally:
+        os.chmod(d, 0o755)
+        shutil.rmtree(top)

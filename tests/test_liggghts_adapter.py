@@ -59,3 +59,23 @@ def test_liggghts_error_has_log_tail_and_input(tmp_path):
     assert "ERROR" in msg and "no/such/style" in msg
     assert err.value.input_path is not None and err.value.input_path.exists()
     assert "log.liggghts" in msg
+
+
+@pytest.mark.parametrize("seed", [32452843, 15485867])
+def test_a_seed_equal_to_a_template_seed_gets_past_set_up(tmp_path, seed):
+    """bulk.seed = 32452843 (the distribution's seed) or 15485867 (the first particle
+    template's) is a valid prime and used to abort LIGGGHTS at set-up ("all the random seeds
+    ... are different"): the template and distribution seeds now step aside (issue 21, item 5).
+    Two size classes, so two templates and a distribution take part."""
+    sc = scene()
+    sc.seed = seed
+    sc.material = DemMaterial(0.8 * R, 2650.0, 5e7, 0.25, 0.4, 0.5, 0.0, size_distribution=((R, 0.5), (0.8 * R, 0.5)))
+    sc.fill_fraction = 0.05
+    fac = facets_from_mesh(plate_mesh(0.2, 0.1, 0.05, "triangle6"))
+    dem = LiggghtsDEM(tmp_path, sc)
+    try:
+        dem.start(fac)
+        dem.advance(0.004, "settle")
+        assert dem.atoms > 50  # the pour ran: set-up passed
+    finally:
+        dem.close()

@@ -226,3 +226,30 @@ unset = ["belt_section.preset"]
 def test_slurm_throttle(tmp_path):
     study = load_study(write_study(tmp_path, '[axes]\n"belt.tension" = [1.0e4, 2.0e4]\n[slurm]\nmax_running = 1\n'))
     assert "#SBATCH --array=0-1%1" in slurm.script(study, prepare(study, write=False))
+
+
+def test_a_run_of_n_beds_asks_for_n_x_ranks_cores(tmp_path, capsys):
+    """dem.beds = N (coupler/beds.py): the Slurm task of such a run gets dem.ranks x N tasks; the
+    local pool counts it as that many cores, at most all of them (its beds share what it gets)."""
+    study = load_study(write_study(tmp_path, '[set]\n"dem.beds" = 3\n[axes]\n"belt.tension" = [1.0e4, 2.0e4]\n'))
+    runs = prepare(study, write=False)
+    assert [(r.ranks, r.cpus) for r in runs] == [(1, 3), (1, 3)]
+    text = slurm.script(study, runs)
+    assert "#SBATCH --ntasks=3" in text and "#SBATCH --array=0-1" in text
+    FakeJob.live, FakeJob.peak = [], 0
+    jobs = [(SimpleNamespace(name=f"r{i}", ranks=1, cpus=c, estimate_s=10.0, length=3, results=tmp_path / f"r{i}",
+                             dir=tmp_path / f"r{i}"), "pending") for i, c in enumerate((3, 1, 2))]
+    peak = []
+
+    class BedsJob(FakeJob):  # records the cores in use, counted as beds x ranks
+        def __init__(self, run, how):
+            super().__init__(run, how)
+            peak.append(sum(min(j.run.cpus, 4) for j in FakeJob.live))
+
+    assert run_pool(jobs, cores=4, start=BedsJob, poll=0, every=0, sleep=lambda s: None) == {"r0": 0, "r1": 0, "r2": 0}
+    assert max(peak) == 4  # 3 + 1 at once, the 2-core run after: never above the 4 cores
+    assert "r0: started (from the start, 3 cores" in capsys.readouterr().err
+    # more beds x ranks than the machine has: the run takes all of it (its beds run in turn), not refused
+    big = [(SimpleNamespace(name="b", ranks=1, cpus=8, estimate_s=1.0, length=1, results=tmp_path / "b",
+                            dir=tmp_path / "b"), "pending")]
+    assert run_pool(big, cores=2, start=FakeJob, poll=0, every=0, sleep=lambda s: None) == {"b": 0}

@@ -32,8 +32,10 @@ from ..checkpoint import Checkpoints
 from ..coupling.fixed_point import FixedPointLoop
 from ..errors import CaseError, StabilityError
 from ..progress import Progress
-from ..schema import Key, Section
-from ..sections import COUPLING, DEM, OUTPUT, TRANSFER, check_seed, check_windows
+from ..schema import AUTO, Key, Section
+from ..sections import (COUPLING, DEM, MAX_CENTRE_ROLL, MAX_ELEMENT, MAX_LAYER, MAX_MODULUS, MAX_ROLL_GAP,
+                        MAX_SIM_TIME, MAX_TENSION, MIN_BELT_WIDTH, MIN_LAYER, OUTPUT, SEED_DOC, TRANSFER, check_layer,
+                        check_seed, check_windows)
 from ..timing import Timers
 from . import Scene, conveyor_fidelity
 from .common import ShellWallProblem, close_dem, history_reporter, loop_settings, make_dem, record_loop
@@ -258,23 +260,26 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False, resume: dict 
 
 
 BELT = Section("Belt and idlers: a periodic cell of `spans` spans between three-roll idler stations.", {
-    "width": Key(float, "belt width B", unit="m", gt=0.0, max=3.0),
+    "width": Key(float, "belt width B", unit="m", min=MIN_BELT_WIDTH, max=3.0),
     "pitch": Key(float, "idler pitch a", unit="m", gt=0.0, max=10.0),
     # One span would make the middle station the seam idler (its two halves are the cell's
     # ends): the middle-station report needs at least two spans.
     "spans": Key(int, "spans in the periodic cell (stations at x = 0, a, ..., spans*a; the report's middle "
                  "station is x = (spans // 2) a, so at least 2)", default=2, min=2, max=24),
     "troughing_angle_deg": Key(float, "troughing angle lambda", unit="degree", min=0.0, max=60.0),
-    "centre_roll": Key(float, "centre roll length l_M (wing rolls the same length)", unit="m", gt=0.0),
-    "roll_gap": Key(float, "gap between centre and wing roll", unit="m", default=0.01, min=0.0),
+    "centre_roll": Key(float, "centre roll length l_M (wing rolls the same length)", unit="m", gt=0.0,
+                       max=MAX_CENTRE_ROLL),
+    "roll_gap": Key(float, "gap between centre and wing roll", unit="m", default=0.01, min=0.0, max=MAX_ROLL_GAP),
     "thickness": Key(float, "belt thickness (the DEM wall sits at +thickness/2); for a steel_cord or fabric "
                      "[belt_section] it follows from the construction and may be left out", unit="m",
                      default=None, gt=0.0, max=0.1),
     "mass_per_area": Key(float, "belt mass per area (self-weight)", unit="kg/m^2", gt=0.0, max=200.0),
-    "tension": Key(float, "belt pre-tension T (take-up force)", unit="N", gt=0.0),
+    "tension": Key(float, "belt pre-tension T (take-up force)", unit="N", gt=0.0, max=MAX_TENSION),
     "speed": Key(float, "belt speed (surface velocity of the DEM wall)", unit="m/s", min=0.0, max=10.0),
-    "element_size": Key(float, "FE element size in the middle of the spans", unit="m", gt=0.0, auto=True),
-    "idler_layer": Key(float, "length of the refined layer at each idler", unit="m", gt=0.0, auto=True),
+    "element_size": Key(float, "FE element size in the middle of the spans", unit="m", gt=0.0, max=MAX_ELEMENT,
+                        auto=True),
+    "idler_layer": Key(float, "length of the refined layer at each idler (4 elements; at least half "
+                       "belt.element_size)", unit="m", min=MIN_LAYER, max=MAX_LAYER, auto=True),
     "cell_type": Key(str, "FE element type", default="quad9", choices=("triangle6", "quad9")),
     "roll_support": Key(str, "belt on a roll: 'radial' (roll pushes along its radius only, belt free "
                         "along the roll axis), 'friction' (held along the axis by Coulomb friction, "
@@ -290,16 +295,18 @@ BELT = Section("Belt and idlers: a periodic cell of `spans` spans between three-
 BULK = Section("The bulk material: monodisperse spheres filling the load cross-section.", {
     "radius": Key(float, "particle radius", unit="m", gt=0.0, max=0.2, auto=True),
     "density": Key(float, "particle (solid) density", unit="kg/m^3", gt=0.0, max=30000.0),
-    "bulk_density": Key(float, "bulk density the load cross-section is filled to", unit="kg/m^3", gt=0.0),
-    "cross_section": Key(float, "load cross-section A (sets the particle count)", unit="m^2", gt=0.0),
-    "youngs_modulus": Key(float, "particle Young's modulus (DEM-reduced)", unit="Pa", gt=0.0),
+    "bulk_density": Key(float, "bulk density the load cross-section is filled to", unit="kg/m^3", gt=0.0,
+                        max=30000.0),
+    # DIN 22101's cross-section of the widest belt (B = 3 m) is about 1.6 m^2 (0.7 m^2 at B = 2 m)
+    "cross_section": Key(float, "load cross-section A (sets the particle count)", unit="m^2", gt=0.0, max=2.0),
+    "youngs_modulus": Key(float, "particle Young's modulus (DEM-reduced)", unit="Pa", gt=0.0, max=MAX_MODULUS),
     "poisson_ratio": Key(float, "particle Poisson's ratio", min=0.0, max=0.49),
     "restitution": Key(float, "coefficient of restitution", gt=0.0, max=1.0),
     "friction": Key(float, "particle-particle sliding friction", min=0.0, max=2.0),
     "belt_friction": Key(float, "particle-belt sliding friction", min=0.0, max=2.0),
     "rolling_friction": Key(float, "rolling friction (model cdt); 0 = none", default=0.0, min=0.0, max=1.0),
-    "fill_width": Key(float, "width of the region the particles are poured from", unit="m", gt=0.0),
-    "seed": Key(int, "random seed of the insertion (a prime > 10000)", default=15485863, min=10001),
+    "fill_width": Key(float, "width of the region the particles are poured from", unit="m", gt=0.0, max=3.0),
+    "seed": Key(int, SEED_DOC, default=15485863, min=10001),
 })
 
 # The keys case.fidelity = 'auto' chooses (conveyor_fidelity.py) when the case leaves them out.
@@ -308,7 +315,7 @@ AUTO_DEM = ("timestep", "settle_time", "average_time", "sample_interval", "targe
 CONVEYOR_DEM = Section(DEM.doc, {
     **{k: replace(v, auto=True) if k in AUTO_DEM else v for k, v in DEM.keys.items()},
     "accelerate_time": Key(float, "time with the belt moving before the first window", unit="s", gt=0.0,
-                           auto=True),
+                           max=MAX_SIM_TIME, auto=True),
 })
 CONVEYOR_COUPLING = Section(COUPLING.doc, {k: replace(v, auto=k in ("mode", "startup"))
                                            for k, v in COUPLING.keys.items()})
@@ -333,8 +340,13 @@ def check_inputs(path, c):
     belt_section.check(path, c["belt_section"], b)
     if b["thickness"] is None:  # a construction gives it
         b["thickness"] = belt_section.section_from_case(c["belt_section"], b, path).thickness
-    if b["centre_roll"] + 2 * b["roll_gap"] >= b["width"]:
+    if b["centre_roll"] >= b["width"]:
         raise CaseError(path, "belt.centre_roll", b["centre_roll"], f"less than the belt width {b['width']:g} m")
+    if b["centre_roll"] + 2 * b["roll_gap"] >= b["width"]:  # the gap is the culprit: name it
+        raise CaseError(path, "belt.roll_gap", b["roll_gap"], f"less than (belt.width - belt.centre_roll) / 2 = "
+                        f"{(b['width'] - b['centre_roll']) / 2:g} m, so that the wing rolls meet the belt")
+    if b["element_size"] is not AUTO and b["idler_layer"] is not AUTO:
+        check_layer(path, "belt.idler_layer", b["idler_layer"], "belt.element_size", b["element_size"])
     if m["bulk_density"] >= m["density"]:
         raise CaseError(path, "bulk.bulk_density", m["bulk_density"],
                         f"less than the particle density {m['density']:g} kg/m^3")

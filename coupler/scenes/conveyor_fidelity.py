@@ -191,7 +191,8 @@ def choose(path, case, ch, build_model) -> None:
                "0.25 % of a mesh four times finer (benchmarks/mesh_convergence.py)")
     pred = estimates(case)
     lam = pred["bending_length_m"]
-    ch.set("belt.idler_layer", round(min(max(lam, h / 2), 0.4 * b["pitch"]), 4),
+    # rounded up to 0.1 mm: rounded to nearest, h/2 fell below its own lower bound h/2
+    ch.set("belt.idler_layer", math.ceil(1e4 * min(max(lam, h / 2), 0.4 * b["pitch"]) - 1e-9) / 1e4,
            f"the bending length sqrt(D11/N0) = {lam:.3f} m, the boundary layer where the belt bends over a roll "
            "(resolved by 4 elements)")
 

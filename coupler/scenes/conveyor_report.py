@@ -58,12 +58,11 @@ def report(case, out, summary, bm, model, res, belt_only, parts, unc=None):
     seam_v = sum(s["vertical_N"] for s in ends)
     seam = {"station": "0+%d" % bm.n_spans, "vertical_N": seam_v, "expected_vertical_N": q * a,
             "equilibrium_error": (seam_v - q * a) / (q * a)}
-    table = analytic.baseline_table({"B": B, "l_M": b["centre_roll"], "lam_deg": b["troughing_angle_deg"],
-                                     "gap": b["roll_gap"], "a": a, "rho": m["bulk_density"], "v": b["speed"],
-                                     "m_B": mB, "tensions": (b["tension"],)})
+    table = analytic.baseline_table(baseline_params(case, mB))
     sim = {k: mid[k] for k in TABLE1_KEYS}
     kh = table["krause_hettler"]["bearing"]
     t1 = analytic.SEED_TABLE1
+    seed_diffs = seed_scene_differences(case)
     sym = {"Fr_a": _rel(mid["Fr1a"], mid["Fr3a"]), "Fr_b": _rel(mid["Fr1b"], mid["Fr3b"]),
            # Axial loads can be ~0 (radial roll support): compare their sum with the wing's radial load.
            "Fa": abs(mid["Fa1"] + mid["Fa3"]) / max(mid["Fr1a"] + mid["Fr1b"], 1e-300)}
@@ -77,21 +76,27 @@ def report(case, out, summary, bm, model, res, belt_only, parts, unc=None):
                                   "samples": (unc or {}).get("samples"),
                                   "max_autocorrelation_time_samples": (unc or {}).get("max_autocorrelation_time_samples"),
                                   "window_over_transit_time": (unc or {}).get("window_over_transit_time"),
-                                  "meaning": "1 sigma of the last window's mean, from its force samples' time "
-                                             "series with their autocorrelation (not the run-to-run scatter of "
-                                             "the bed, which a second seed measures)"}
+                                  "meaning": ONE_BED_MEANING}
+    summary["error_bars"] = ONE_BED
+    summary["bed_scatter"] = one_bed_scatter(sim, history[-1]["sag_mid_m"])
     summary["bearing_loads_all_stations"] = stations
     summary["baselines"] = {"krause_hettler_reconstruction_N": kh, "seed_table1_N": t1,
+                            "seed_table1_applies": not seed_diffs, "seed_table1_note": seed_table1_note(seed_diffs),
                             "din22101": table["din22101"], "vdi2341": table["vdi2341"]}
+
+    def vs_t1(ref):  # Table 1 compares with the seed's own scene only: elsewhere the difference means nothing
+        return None if seed_diffs else {k: (mid[k] - ref[k]) / ref[k] for k in ("Fr2a", "Fr2b")}
+
     summary["metrics"] = {
         "equilibrium_error_per_station": {str(s["station"]): s["equilibrium_error"] for s in stations},
         "equilibrium_error_per_idler": {"middle": mid["equilibrium_error"], "seam": seam["equilibrium_error"]},
         "wing_symmetry": sym,
-        "centre_roll_vs_table1_krause_hettler": {k: (mid[k] - t1["krause_hettler"][k]) / t1["krause_hettler"][k]
-                                                 for k in ("Fr2a", "Fr2b")},
-        "centre_roll_vs_table1_fem_dem": {k: (mid[k] - t1["fem_dem"][k]) / t1["fem_dem"][k] for k in ("Fr2a", "Fr2b")},
+        "centre_roll_vs_table1_krause_hettler": vs_t1(t1["krause_hettler"]),
+        "centre_roll_vs_table1_fem_dem": vs_t1(t1["fem_dem"]),
         "sag_mid_span_m": sag, "sag_mid_span_se_m": se.get("sag_mid_m"), "sag_string_qa2_8T_m": sag_string, "sag_over_string": sag / sag_string,
         "sag_belt_only_m": mid_sag(mesh, belt_only.u, a),
+        # every roll's vertical load together, with its error bar (standard_errors.roll_load_total_N)
+        "roll_load_total_N": float(sol.reactions[:, 2].sum()), "roll_load_total_se_N": se.get("roll_load_total_N"),
         "material_line_load_kg_per_m": mG, "belt_line_load_kg_per_m": mB,
         "load_cross_section_on_belt_m2": mG / m["bulk_density"],
         "final_residual_displacement": history[-1]["residual_displacement"],
@@ -111,23 +116,8 @@ def report(case, out, summary, bm, model, res, belt_only, parts, unc=None):
                                "stick_slip_middle_station": stick_slip(sol, bm, bm.n_spans // 2)}
     fx = flexure.report(ff, fac, a, b["spans"], n_on * mp, mB)
     summary["flexure_resistance"] = fx
-    text = analytic.format_baseline_table(table, sim, sim_se)
     sag_se = se.get("sag_mid_m")
-    text += (f"\nmid-span sag: {1e3 * sag:.2f}" + (f" ± {1e3 * sag_se:.2f}" if sag_se is not None else "")
-             + f" mm (string q a²/(8T) = {1e3 * sag_string:.2f} mm)")
-    text += "\n" + _support_text(summary["roll_support"], b) + "\nbearings: " + BEARING_CONVENTION
-    text += (f"\nbulk-flexure resistance: {fx['resistance_N']:.2f} ± {fx['resistance_se_N']:.2f} N over "
-             f"{L:g} m = {fx['per_metre_N_per_m']:.2f} ± {fx['per_metre_se_N_per_m']:.2f} N/m, "
-             f"{fx['per_tonne_N_per_t']:.1f} N per tonne on the belt; f_flex = {fx['f_equivalent']:.5f} "
-             f"± {fx['f_equivalent_se']:.5f} ({100 * fx['share_of_din_main_resistance']:.1f} % of DIN 22101's "
-             f"f = {flexure.F_DIN:g}; idlers' rotating mass left out)")
-    (out / "bearing_loads.txt").write_text(text + "\n")
-    names = ["simulation", "simulation_standard_error", "krause_hettler_reconstruction", "table1_krause_hettler",
-             "table1_fem_dem"]
-    srcs = [sim, sim_se or {k: float("nan") for k in TABLE1_KEYS}, kh, t1["krause_hettler"], t1["fem_dem"]]
-    (out / "bearing_loads.csv").write_text(
-        "source," + ",".join(f"{k} [N]" for k in TABLE1_KEYS) + "\n" + "\n".join(
-            name + "," + ",".join(f"{src[k]:.2f}" for k in TABLE1_KEYS) for name, src in zip(names, srcs)) + "\n")
+    write_bearing_files(case, out, summary, table)
     # The bulk's load on the belt nodes (last window, as the FE model got it): for FE-only
     # studies of the same load, in this tool (benchmarks/section_sensitivity.py) or another.
     F = res.nodal_forces
@@ -168,6 +158,125 @@ def report(case, out, summary, bm, model, res, belt_only, parts, unc=None):
         write_shell_vtk(out / "belt.vtu", mesh, sol.u)
         write_belt_vtk(out / "belt_traction.vtu", fac, ff.mean)
         write_particles_vtk(out / "particles.vtu", parts)
+
+
+# ------------------------------------------------------------------ bearing_loads.txt / .csv
+ONE_BED = "this bed's window only"
+ONE_BED_MEANING = (f"{ONE_BED}: 1 sigma of the last window's mean, from its force samples' time series with "
+                   "their autocorrelation; it does not contain the scatter between particle beds (bed_scatter gives "
+                   "the measured typical one; dem.beds >= 2 measures it)")
+# The seed's scene (Dratt et al. 2012, Table 1; cases/three_idlers): what Table 1 may be compared
+# with. Tolerance 1 % (0.5 deg): inside the loads' bed-to-bed scatter (0.7-2.3 %, issue 21), and
+# the loads scale about linearly with width, pitch, load and tension's sag.
+SEED_SCENE = (("belt.width", 0.8, "m"), ("belt.pitch", 1.0, "m"), ("belt.troughing_angle_deg", 30.0, "deg"),
+              ("belt.centre_roll", 0.315, "m"), ("belt.tension", 10.0e3, "N"), ("belt.speed", 2.0, "m/s"),
+              ("bulk.cross_section", 0.07, "m^2"), ("bulk.bulk_density", 1400.0, "kg/m^3"))
+SEED_RTOL, SEED_ANGLE_TOL = 0.01, 0.5
+
+
+def seed_scene_differences(case) -> list[str]:
+    """'key = value (the seed's: v unit)' for each key in which the case is not the seed's scene."""
+    out = []
+    for key, ref, unit in SEED_SCENE:
+        sec, k = key.split(".")
+        v = case[sec][k]
+        if abs(v - ref) > (SEED_ANGLE_TOL if unit == "deg" else SEED_RTOL * abs(ref)):
+            out.append(f"{key} = {v:g} (the seed's: {ref:g} {unit})")
+    return out
+
+
+def seed_table1_note(diffs) -> str | None:
+    return None if not diffs else ("the seed's Table 1 (Dratt et al. 2012) is left out: it is the seed's scene, not "
+                                   "this one (" + ", ".join(diffs) + ")")
+
+
+def baseline_params(case, m_B) -> dict:
+    """The analytic baselines' parameters of this scene (belt line mass m_B in kg/m)."""
+    b, m = case["belt"], case["bulk"]
+    return {"B": b["width"], "l_M": b["centre_roll"], "lam_deg": b["troughing_angle_deg"], "gap": b["roll_gap"],
+            "a": b["pitch"], "rho": m["bulk_density"], "v": b["speed"], "m_B": m_B, "tensions": (b["tension"],)}
+
+
+def one_bed_scatter(loads: dict, sag: float) -> dict:
+    """The note a one-bed run carries: the measured typical scatter between beds of its outputs."""
+    from ..bed_statistics import typical_scatter
+
+    t = typical_scatter()
+    values = {**loads, "sag_mid_span": sag}
+    return {"beds": 1, "meaning": f"every standard error of this run is {ONE_BED}; the scatter between particle "
+            "beds that differ only in their insertion seed was measured elsewhere (source) as this relative "
+            "standard deviation, typical_sd is it times this run's value (N, m); set dem.beds >= 2 for error bars "
+            "that contain it", "relative_sd": {k: v["relative_sd"] for k, v in t.items()},
+            "typical_sd": {k: v["relative_sd"] * abs(values[k]) for k, v in t.items() if values.get(k) is not None},
+            "source": sorted({v["source"] for v in t.values()})}
+
+
+def _scatter_line(note: dict) -> str:
+    rel = note["relative_sd"]
+    return (f"{ONE_BED}: every ± above is this bed's window's standard error; the scatter between beds measured on "
+            f"{'; '.join(note['source'])} (relative sd) is " + ", ".join(
+                f"{'sag' if k == 'sag_mid_span' else k} {100 * v:.1f} %" for k, v in rel.items())
+            + ", and is not in it: set dem.beds = 2 or more for error bars that contain it")
+
+
+def write_bearing_files(case, out, summary, table=None) -> None:
+    """bearing_loads.txt and bearing_loads.csv from the summary (one bed, or the beds' combination
+    in summary['beds']); ``table``: the analytic baselines, computed again when not given."""
+    from ..bed_report import statistics_csv_rows, statistics_lines
+
+    b = case["belt"]
+    m, fx, base = summary["metrics"], summary["flexure_resistance"], summary["baselines"]
+    table = table or analytic.baseline_table(baseline_params(case, m["belt_line_load_kg_per_m"]))
+    sim, sim_se = summary["bearing_loads_middle_station_N"], summary.get("bearing_loads_middle_station_se_N")
+    n = (summary.get("beds") or {}).get("combined", 1)
+    applies = base.get("seed_table1_applies", True)
+    label, err, note = ("simulation", f"± standard error, {ONE_BED}",
+                        f"± standard error: {ONE_BED} (1 sigma of its last window's mean from the force samples' "
+                        "time series, autocorrelation accounted for, coupler/statistics.py)")
+    if n >= 2:
+        label, err, note = (f"mean of {n} beds", f"± SE of the mean, {n} beds",
+                            f"± SE of the mean: {n} independent beds combined (between-bed scatter and window "
+                            "noise; coupler/bed_statistics.py); every ± below is that, intervals at the end")
+    text = analytic.format_baseline_table(table, sim, sim_se, seed_columns=applies, simulated_label=label,
+                                          se_label=err, se_note=note)
+    if not applies:
+        text += "\n" + base["seed_table1_note"]
+    pm = lambda v, s, f=1.0, d=2: f"{f * v:.{d}f}" + (f" ± {f * s:.{d}f}" if s is not None else "")  # noqa: E731
+    L = b["pitch"] * b["spans"]
+    text += (f"\nmid-span sag: {pm(m['sag_mid_span_m'], m.get('sag_mid_span_se_m'), 1e3)} mm (string q a²/(8T) = "
+             f"{1e3 * m['sag_string_qa2_8T_m']:.2f} mm)")
+    text += "\n" + _support_text(summary["roll_support"], b) + "\nbearings: " + BEARING_CONVENTION
+    text += (f"\nbulk-flexure resistance: {pm(fx['resistance_N'], fx['resistance_se_N'])} N over {L:g} m = "
+             f"{pm(fx['per_metre_N_per_m'], fx['per_metre_se_N_per_m'])} N/m, {fx['per_tonne_N_per_t']:.1f} N per "
+             f"tonne on the belt; f_flex = {pm(fx['f_equivalent'], fx['f_equivalent_se'], d=5)} "
+             f"({100 * fx['share_of_din_main_resistance']:.1f} % of DIN 22101's f = {flexure.F_DIN:g}; idlers' "
+             "rotating mass left out)")
+    if n >= 2:
+        text += "\n\n" + "\n".join(statistics_lines(summary["beds"]))
+    elif summary.get("bed_scatter"):
+        text += "\n" + _scatter_line(summary["bed_scatter"])
+    (out / "bearing_loads.txt").write_text(text + "\n")
+    t1 = base["seed_table1_N"]
+    nan = {k: float("nan") for k in TABLE1_KEYS}
+    rows = [("simulation", sim), ("simulation_standard_error", sim_se or nan),
+            ("krause_hettler_reconstruction", base["krause_hettler_reconstruction_N"])]
+    if applies:
+        rows += [("table1_krause_hettler", t1["krause_hettler"]), ("table1_fem_dem", t1["fem_dem"])]
+    if n >= 2:
+        rows += statistics_csv_rows(summary["beds"], "bearing_loads_middle_station_N", TABLE1_KEYS)
+    elif summary.get("bed_scatter"):
+        rows.append(("typical_bed_to_bed_relative_sd", {**nan, **summary["bed_scatter"]["relative_sd"]}))
+    (out / "bearing_loads.csv").write_text(
+        "source," + ",".join(f"{k} [N]" for k in TABLE1_KEYS) + "\n" + "\n".join(
+            name + "," + ",".join(_csv_number(src.get(k)) for k in TABLE1_KEYS) for name, src in rows) + "\n")
+
+
+def _csv_number(v) -> str:
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return "nan"
+    if isinstance(v, int):
+        return str(v)
+    return f"{v:.2f}" if abs(v) >= 1 or abs(v) < 1e-9 else f"{v:.4g}"  # a small error or relative sd keeps its digits
 
 
 BEARING_CONVENTION = ("the seed's convention: each wing roll's outer bearing (a) floats (radial load only), its "

@@ -24,7 +24,7 @@ from ..errors import CaseError
 from ..progress import Progress, percent
 from ..results import plot_lines, write_csv, write_summary
 from ..schema import Key, Section
-from ..sections import COUPLING, DEM, OUTPUT, TRANSFER, check_seed, check_windows
+from ..sections import COUPLING, DEM, MAX_MODULUS, OUTPUT, SEED_DOC, TRANSFER, check_seed, check_windows
 from ..timing import Timers
 from . import Scene
 from .belt_output import write_particles_vtk, write_shell_vtk
@@ -241,11 +241,11 @@ def _plot(out, case, summary, lines):
 PLATE = Section("Flat plate on two line supports at x = 0 and x = length (the seed's section 3).", {
     "length": Key(float, "span between the line supports", unit="m", gt=0.0, max=100.0),
     "width": Key(float, "plate width (free edges)", unit="m", gt=0.0, max=100.0),
-    "thickness": Key(float, "plate thickness", unit="m", gt=0.0),
-    "youngs_modulus": Key(float, "Young's modulus of the plate", unit="Pa", gt=0.0),
+    "thickness": Key(float, "plate thickness", unit="m", gt=0.0, max=1.0),  # a plate test's, not a slab's
+    "youngs_modulus": Key(float, "Young's modulus of the plate", unit="Pa", gt=0.0, max=MAX_MODULUS),
     "poisson_ratio": Key(float, "Poisson's ratio (0 makes the closed form exact beam theory)",
                          min=0.0, max=0.49),
-    "element_size": Key(float, "target FE element edge length", unit="m", gt=0.0),
+    "element_size": Key(float, "target FE element edge length", unit="m", gt=0.0, max=100.0),  # the plate's side
     "cell_types": Key(list, "FE element types to run", item=str,
                       default=["triangle6", "quad9"], choices=("triangle6", "quad9")),
 })
@@ -253,7 +253,7 @@ PLATE = Section("Flat plate on two line supports at x = 0 and x = length (the se
 PARTICLES = Section("The bulk material (monodisperse spheres).", {
     "radius": Key(float, "particle radius", unit="m", gt=0.0, max=1.0),
     "density": Key(float, "particle (solid) density", unit="kg/m^3", gt=0.0, max=30000.0),
-    "youngs_modulus": Key(float, "particle Young's modulus (DEM-reduced)", unit="Pa", gt=0.0),
+    "youngs_modulus": Key(float, "particle Young's modulus (DEM-reduced)", unit="Pa", gt=0.0, max=MAX_MODULUS),
     "poisson_ratio": Key(float, "particle Poisson's ratio", min=0.0, max=0.49),
     "restitution": Key(float, "coefficient of restitution", gt=0.0, max=1.0),
     "friction": Key(float, "particle-particle and particle-belt sliding friction", min=0.0, max=2.0),
@@ -262,10 +262,11 @@ PARTICLES = Section("The bulk material (monodisperse spheres).", {
                      choices=("periodic", "walls")),
     "wall_friction": Key(float, "friction against the containing side walls", default=0.0,
                          min=0.0, max=2.0),
-    "fill_height": Key(float, "height of the region the particles are poured from", unit="m", gt=0.0),
+    "fill_height": Key(float, "height of the region the particles are poured from", unit="m", gt=0.0,
+                       max=10.0),  # a bed of metres: a silo, not a plate test
     "fill_fraction": Key(float, "solid volume fraction of that region at insertion",
                          gt=0.0, max=0.5),
-    "seed": Key(int, "random seed of the insertion (a prime > 10000)", default=15485863, min=10001),
+    "seed": Key(int, SEED_DOC, default=15485863, min=10001),
 })
 
 

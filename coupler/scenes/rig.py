@@ -28,7 +28,9 @@ from ..coupling.fixed_point import FixedPointLoop
 from ..errors import CaseError
 from ..progress import Progress
 from ..schema import Key, Section
-from ..sections import COUPLING, DEM, OUTPUT, TRANSFER, check_seed, check_windows
+from ..sections import (COUPLING, DEM, MAX_CENTRE_ROLL, MAX_ELEMENT, MAX_LAYER, MAX_MODULUS, MAX_ROLL_GAP,
+                        MAX_TENSION, MIN_BELT_WIDTH, MIN_LAYER, OUTPUT, SEED_DOC, TRANSFER, check_layer, check_seed,
+                        check_windows)
 from ..timing import Timers
 from . import Scene
 from .common import ShellWallProblem, close_dem, history_reporter, loop_settings, make_dem, record_loop
@@ -187,38 +189,45 @@ RIG = Section("The test rig: the belt between a fixed and a sliding end frame, b
                   "length": Key(float, "distance between the end frames", unit="m", gt=0.0, max=10.0),
                   "troughing_angle_deg": Key(float, "troughing angle of the frames", unit="degree", min=0.0,
                                              max=60.0),
-                  "centre_roll": Key(float, "centre roll length of the frames (wing rolls the same)", unit="m", gt=0.0),
-                  "roll_gap": Key(float, "gap between centre and wing roll", unit="m", default=0.01, min=0.0),
-                  "tension": Key(float, "pre-tension applied at the sliding frame", unit="N", gt=0.0),
-                  "element_size": Key(float, "FE element size away from the frames", unit="m", gt=0.0),
-                  "frame_layer": Key(float, "length of the refined layer at each frame", unit="m", gt=0.0),
+                  "centre_roll": Key(float, "centre roll length of the frames (wing rolls the same)", unit="m",
+                                     gt=0.0, max=MAX_CENTRE_ROLL),
+                  "roll_gap": Key(float, "gap between centre and wing roll", unit="m", default=0.01, min=0.0,
+                                  max=MAX_ROLL_GAP),
+                  "tension": Key(float, "pre-tension applied at the sliding frame", unit="N", gt=0.0,
+                                 max=MAX_TENSION),
+                  "element_size": Key(float, "FE element size away from the frames", unit="m", gt=0.0,
+                                      max=MAX_ELEMENT),
+                  "frame_layer": Key(float, "length of the refined layer at each frame (4 elements; at least "
+                                     "half rig.element_size)", unit="m", min=MIN_LAYER, max=MAX_LAYER),
                   "cell_type": Key(str, "FE element type", default="quad9", choices=("triangle6", "quad9")),
                   "profile_stations": Key(list, "x of the reported cross-section profiles (named I, II, ...)",
-                                          item=float, default=[]),
+                                          item=float, default=[], min=0.0, max=10.0),  # inside rig.length
               })
 
 BELT = Section("The belt: width, thickness and self-weight; its stiffness is [belt_section].", {
-    "width": Key(float, "belt width B", unit="m", gt=0.0, max=3.0),
+    "width": Key(float, "belt width B", unit="m", min=MIN_BELT_WIDTH, max=3.0),
     "thickness": Key(float, "belt thickness (the DEM wall sits at +thickness/2); a steel_cord or fabric "
                      "[belt_section] gives it", unit="m", default=None, gt=0.0, max=0.1),
     "mass_per_area": Key(float, "belt mass per area (self-weight)", unit="kg/m^2", gt=0.0, max=200.0),
 })
 
 GRAVEL = Section("The bulk: a polydisperse gravel bed in the amount of a CEMA load cross-section.", {
-    "diameters": Key(list, "particle diameters of the size classes", item=float, unit="m"),
-    "mass_fractions": Key(list, "mass fraction of each size class (sum 1)", item=float),
+    # 0.4 m: the conveyor scene's largest particle (bulk.radius <= 0.2 m)
+    "diameters": Key(list, "particle diameters of the size classes", item=float, unit="m", gt=0.0, max=0.4),
+    "mass_fractions": Key(list, "mass fraction of each size class (sum 1)", item=float, min=0.0, max=1.0),
     "density": Key(float, "particle (solid) density", unit="kg/m^3", gt=0.0, max=30000.0),
-    "bulk_density": Key(float, "bulk density of the load cross-section", unit="kg/m^3", gt=0.0),
-    "edge_clearance": Key(float, "CEMA edge clearance, along the belt from each edge", unit="m", min=0.0),
+    "bulk_density": Key(float, "bulk density of the load cross-section", unit="kg/m^3", gt=0.0, max=30000.0),
+    "edge_clearance": Key(float, "CEMA edge clearance, along the belt from each edge", unit="m", min=0.0,
+                          max=1.5),  # half the widest belt
     "surcharge_angle_deg": Key(float, "CEMA surcharge angle", unit="degree", min=0.0, max=45.0),
-    "youngs_modulus": Key(float, "particle Young's modulus (DEM-reduced)", unit="Pa", gt=0.0),
+    "youngs_modulus": Key(float, "particle Young's modulus (DEM-reduced)", unit="Pa", gt=0.0, max=MAX_MODULUS),
     "poisson_ratio": Key(float, "particle Poisson's ratio", min=0.0, max=0.49),
     "restitution": Key(float, "coefficient of restitution", gt=0.0, max=1.0),
     "friction": Key(float, "particle-particle sliding friction", min=0.0, max=2.0),
     "belt_friction": Key(float, "particle-belt sliding friction", min=0.0, max=2.0),
     "screen_friction": Key(float, "particle-screen (Perspex) friction", min=0.0, max=2.0),
     "rolling_friction": Key(float, "rolling friction (model cdt); 0 = none", default=0.0, min=0.0, max=1.0),
-    "seed": Key(int, "random seed of the insertion (a prime > 10000)", default=15485863, min=10001),
+    "seed": Key(int, SEED_DOC, default=15485863, min=10001),
 })
 
 
@@ -244,8 +253,12 @@ def check(path, c):
                         f"at most a quarter of length and width ({min(r['length'], b['width']) / 4:g} m)")
     if 2 * r["frame_layer"] >= r["length"]:
         raise CaseError(path, "rig.frame_layer", r["frame_layer"], f"less than half the length ({r['length'] / 2:g} m)")
-    if centre_flat(r) >= b["width"]:
+    check_layer(path, "rig.frame_layer", r["frame_layer"], "rig.element_size", r["element_size"])
+    if r["centre_roll"] >= b["width"]:
         raise CaseError(path, "rig.centre_roll", r["centre_roll"], f"less than the belt width {b['width']:g} m")
+    if centre_flat(r) >= b["width"]:  # the gap is the culprit: name it
+        raise CaseError(path, "rig.roll_gap", r["roll_gap"], f"less than belt.width - rig.centre_roll = "
+                        f"{b['width'] - r['centre_roll']:g} m")
     for x in r["profile_stations"]:
         if not 0.0 < x < r["length"]:
             raise CaseError(path, "rig.profile_stations", x, f"between 0 and the rig length {r['length']:g} m")

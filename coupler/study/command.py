@@ -94,7 +94,7 @@ def _local(study, runs, states, cores, one=False) -> int:
     if cores is not None and cores < 1:
         raise UserError(f"--cores {cores}: give at least 1")
     # an array task owns its allocation: its run takes exactly the task's slots
-    codes = run_pool(jobs, max(r.ranks for r, _ in jobs) if one else (cores or machine_cores()))
+    codes = run_pool(jobs, max(r.cpus for r, _ in jobs) if one else (cores or machine_cores()))
     bad = {n: c for n, c in codes.items() if c != 0}
     print(f"study {study.name}: {len(codes) - len(bad)} of {len(codes)} runs done"
           + (f", not done: {', '.join(bad)} (see each run's run.log)" if bad else "")
@@ -122,7 +122,7 @@ def _dry_run(study, runs, states, cores) -> int:
     for line in [head, *body]:
         print("  ".join(x.ljust(w) for x, w in zip(line, width)).rstrip())
     todo = [r for r in runs if states[r.name] not in (R.DONE, R.BUSY)]
-    core_s = sum(r.estimate_s * r.ranks for r in todo)
+    core_s = sum(r.estimate_s * r.cpus for r in todo)  # a run of N beds is N runs' DEM
     n = cores or machine_cores()
     print(f"to run: {len(todo)} of {len(runs)}; DEM at most about {core_s / 3600:.2f} core-hours "
           f"(the budget's upper bound, coupler/budget.py), about {clock(core_s / n)} on {n} cores")

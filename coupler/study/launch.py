@@ -24,7 +24,8 @@ _DONE = re.compile(rb"(\d+) % done")
 
 def command(run: Run, how: str) -> list[str]:
     # --fresh: a run that is not resumed starts again, whatever an earlier attempt left
-    return [sys.executable, "-m", "coupler", str(run.dir), "--resume" if how == RESUME else "--fresh"]
+    return [sys.executable, "-m", "coupler", str(run.dir), "--out", str(run.results),
+            "--resume" if how == RESUME else "--fresh"]
 
 
 def _die_with_parent():

@@ -27,33 +27,37 @@ def machine_cores() -> int:
 
 
 def run_pool(jobs, cores: int, start=Launched, out=None, poll: float = 0.5, every: float = 10.0,
-             now=time.monotonic, sleep=time.sleep) -> dict:
-    """Run ``jobs`` [(Run, how)] with at most ``cores`` DEM ranks at once; returns
+             now=time.monotonic, sleep=time.sleep, label: str = "study") -> dict:
+    """Run ``jobs`` [(Run, how)] with at most ``cores`` DEM ranks at once (a run of N beds
+    counts its N x dem.ranks, at most all the cores: its beds share what it gets); returns
     {run name: exit code}. Ctrl-C / SIGTERM stops the running runs (each records
-    'interrupted' and keeps its checkpoint) and is raised again."""
+    'interrupted' and keeps its checkpoint) and is raised again. ``label`` heads the lines."""
     out = out or sys.stderr
     big = [r for r, _ in jobs if r.ranks > cores]
     if big:
         raise UserError(f"run '{big[0].name}' needs dem.ranks = {big[0].ranks} cores and this executor has {cores} "
                         f"(--cores); lower dem.ranks in the study, or run it with --executor slurm.")
+    def need(run):
+        return max(run.ranks, min(getattr(run, "cpus", run.ranks), cores))
+
     queue, running, codes = list(jobs), [], {}
     weight = {r.name: max(r.estimate_s, 1.0) for r, _ in jobs}
     total, done_w = sum(weight.values()) or 1.0, 0.0
     t0, last = now(), now()
 
     def say(text):
-        print(f"[study {clock(now() - t0)}] {text}", file=out, flush=True)
+        print(f"[{label} {clock(now() - t0)}] {text}", file=out, flush=True)
 
     try:
         while queue or running:
-            free = cores - sum(j.run.ranks for j in running)
+            free = cores - sum(need(j.run) for j in running)
             for run, how in list(queue):  # in order; a smaller run may fill cores a larger one cannot
-                if run.ranks <= free:
+                if need(run) <= free:
                     queue.remove((run, how))
                     running.append(start(run, how))
-                    free -= run.ranks
+                    free -= need(run)
                     say(f"{run.name}: started ({'resumed from its checkpoint' if how == 'resume' else 'from the start'}, "
-                        f"{run.ranks} core{'s' * (run.ranks > 1)}; {len(codes) + len(running)}/{len(jobs)})")
+                        f"{need(run)} core{'s' * (need(run) > 1)}; {len(codes) + len(running)}/{len(jobs)})")
             for job in list(running):
                 rc = job.poll()
                 if rc is None:
@@ -71,7 +75,7 @@ def run_pool(jobs, cores: int, start=Launched, out=None, poll: float = 0.5, ever
                 el = now() - t0
                 eta = el * (1 - frac) / frac if frac > 0.01 else float("nan")
                 each = ", ".join(f"{j.run.name} {100 * j.fraction():.0f} %" for j in running)
-                say(f"{len(codes)}/{len(jobs)} finished, running: {each}; study {100 * frac:.0f} % done, "
+                say(f"{len(codes)}/{len(jobs)} finished, running: {each}; {label} {100 * frac:.0f} % done, "
                     f"ETA {clock(eta)}")
             if queue or running:
                 sleep(poll)

@@ -48,6 +48,11 @@ class Run:
         return int(self.case["dem"]["ranks"])
 
     @property
+    def cpus(self) -> int:
+        """Cores the run asks for: dem.ranks for each of its dem.beds independent beds."""
+        return self.ranks * int(self.case["dem"].get("beds", 1))
+
+    @property
     def results(self) -> Path:
         return self.dir / "results"
 

@@ -1,6 +1,7 @@
-"""The Slurm executor: an sbatch job-array script per distinct dem.ranks (one array
-task per run not yet done, dem.ranks as the task's --ntasks: LIGGGHTS' mpirun takes its
-slots from the allocation), submitted when ``sbatch`` is on PATH.
+"""The Slurm executor: an sbatch job-array script per distinct cpus of a run (one array
+task per run not yet done, dem.ranks x dem.beds as the task's --ntasks: LIGGGHTS' mpirun takes
+its slots from the allocation, and a run's independent beds share them, coupler/beds.py),
+submitted when ``sbatch`` is on PATH.
 
 Each task runs ``python -m coupler study STUDY_DIR --task $SLURM_ARRAY_TASK_ID``: the
 study's own code picks the run of that index and runs it through the same launcher as
@@ -69,9 +70,9 @@ def array_spec(indices) -> str:
 
 
 def script(study, runs, python: str | None = None) -> str:
-    """The sbatch script of ``runs`` (all of one dem.ranks)."""
+    """The sbatch script of ``runs`` (all of one dem.ranks x dem.beds)."""
     s = settings(study)
-    ranks = runs[0].ranks
+    ranks = _cpus(runs[0])
     d = study.dir.resolve()
     logs = d / "slurm"
     if s.get("container"):
@@ -88,7 +89,7 @@ def script(study, runs, python: str | None = None) -> str:
              f"#SBATCH --job-name={study.name}",
              f"#SBATCH --array={array_spec(r.index for r in runs)}"
              + (f"%{s['max_running']}" if s.get("max_running") else ""),
-             f"#SBATCH --ntasks={ranks}",  # dem.ranks: the task's mpirun -np takes these slots
+             f"#SBATCH --ntasks={ranks}",  # dem.ranks (x dem.beds): the beds' mpirun -np take these slots
              "#SBATCH --cpus-per-task=1",
              f"#SBATCH --time={s.get('time') or task_time(runs)}",
              f"#SBATCH --output={logs}/%x-%A_%a.out"]
@@ -105,14 +106,18 @@ def script_name(study, ranks: int) -> str:
     return f"{study.name}-ranks{ranks}.sbatch"
 
 
+def _cpus(run) -> int:
+    return getattr(run, "cpus", run.ranks)
+
+
 def write_scripts(study, runs, python: str | None = None) -> list[Path]:
-    """One script per dem.ranks among ``runs``; returns their paths."""
+    """One script per dem.ranks x dem.beds among ``runs``; returns their paths."""
     folder = study.dir / "slurm"
     folder.mkdir(exist_ok=True)
     paths = []
-    for ranks in sorted({r.ranks for r in runs}):
+    for ranks in sorted({_cpus(r) for r in runs}):
         path = folder / script_name(study, ranks)
-        path.write_text(script(study, [r for r in runs if r.ranks == ranks], python))
+        path.write_text(script(study, [r for r in runs if _cpus(r) == ranks], python))
         path.chmod(0o755)
         paths.append(path)
     return paths

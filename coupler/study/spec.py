@@ -67,6 +67,11 @@ class Study:
 def load_study(study_dir) -> Study:
     study_dir = Path(study_dir)
     path = study_dir / STUDY_FILE
+    try:
+        path.is_file()  # a folder the user may not enter raises here
+    except OSError as exc:
+        raise CaseError(study_dir, "STUDY_DIR", str(study_dir), "a folder you may read and enter, holding "
+                        "study.toml", f"no access ({exc.strerror})") from None
     if not study_dir.is_dir():
         raise CaseError(study_dir, "STUDY_DIR", str(study_dir), "a folder holding study.toml", "no such folder")
     if not path.is_file():
@@ -75,6 +80,8 @@ def load_study(study_dir) -> Study:
         data = tomllib.loads(path.read_bytes().decode("utf-8"))
     except UnicodeDecodeError:
         raise CaseError(path, "(encoding)", None, "a UTF-8 text file") from None
+    except OSError as exc:
+        raise CaseError(path, "study.toml", None, "a readable file", f"no read access ({exc.strerror})") from None
     except tomllib.TOMLDecodeError as exc:
         raise CaseError(path, "(syntax)", None, "valid TOML (https://toml.io)", f"a syntax error: {exc}") from None
     for sec in data:

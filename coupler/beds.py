@@ -1,0 +1,264 @@
+"""Independent beds (dem.beds = N, issue 21): the case run N times, each bed with its own
+insertion seed, and one combined answer.
+
+Why separate runs: the coupler is one MPI singleton per process (DOLFINx), so a bed is a
+complete ``python -m coupler`` run of its own (the study's launcher, coupler/study/launch.py),
+in RESULTS/beds/bed_K/ as an ordinary run folder (its case in RESULTS/beds/cases/bed_K/,
+with its log). The beds run in parallel up to the cores this process may use, one DEM rank
+each unless the cores hold N x dem.ranks. Bed 0 uses the case's seed unchanged; bed k > 0
+a prime drawn from (seed, k) far from the others (``bed_seeds``). A failed bed is reported
+and the others still count; the combination (coupler/bed_report.py, the formulas in
+coupler/bed_statistics.py) needs two beds done, one is reported as a one-bed run.
+
+API for what builds on it (fidelity 'auto' choosing N, benchmarks/error_coverage.py):
+``run_more_beds(case, out, indices)`` runs beds by index (any index: seeds do not depend on
+N) and ``combine_beds(case, out, summary)`` combines every bed found done in RESULTS/beds/.
+"""
+from __future__ import annotations
+
+import copy
+import os
+import re
+import shutil
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from .errors import CaseError, UserError
+from .sections import SEED_MAX, is_prime
+
+BEDS_DIR, CASES_DIR = "beds", "cases"
+# The kinds that run beds, and where their insertion seed is (rig and plate: one bed only, for now)
+SEED_KEYS = {"conveyor": ("bulk", "seed")}
+SEED_MIN = 10001  # LIGGGHTS 3.8: seeds are primes > 10000
+_SPREAD = (0x9E3779B1, 0x85EBCA77)  # odd multipliers: bed k's seed lands far from bed k - 1's
+
+
+def check(path, case: dict) -> None:
+    """dem.beds > 1 only for the kinds built for it."""
+    n, kind = case["dem"].get("beds", 1), case["case"]["kind"]
+    if n > 1 and kind not in SEED_KEYS:
+        raise CaseError(path, "dem.beds", n, f"1 for a '{kind}' case (independent beds are built for: "
+                        f"{', '.join(SEED_KEYS)})", f"the value {n}")
+
+
+def _next_prime(n: int) -> int:
+    while not is_prime(n):
+        n = n + 1 if n < SEED_MAX else SEED_MIN
+    return n
+
+
+def bed_seeds(seed: int, n: int) -> list[int]:
+    """Insertion seeds of beds 0..n-1: bed 0's is ``seed`` (a one-bed run repeats itself), the
+    others distinct primes in [10001, 2^31 - 1]; bed k's seed is the same for every n > k."""
+    out, k = [seed], 0
+    while len(out) < n:
+        k += 1
+        p = _next_prime(SEED_MIN + (seed * _SPREAD[0] + k * _SPREAD[1]) % (SEED_MAX - SEED_MIN))
+        if p not in out:
+            out.append(p)
+    return out
+
+
+def available_cores() -> int:
+    """The cores this process may use: its affinity (a cgroup or taskset may limit it), under
+    Slurm at most the job's SLURM_CPUS_PER_TASK x SLURM_NTASKS."""
+    from .study.local import machine_cores
+
+    cores = machine_cores()
+    per_task = os.environ.get("SLURM_CPUS_PER_TASK", "")
+    if per_task.isdigit():
+        tasks = os.environ.get("SLURM_NTASKS", "1")
+        cores = min(cores, int(per_task) * (int(tasks) if tasks.isdigit() else 1))
+    return max(1, cores)
+
+
+def ranks_each(case: dict, beds: int, cores: int) -> int:
+    """dem.ranks per bed: the case's when the cores hold every bed at once with them, else as
+    many as an even share of the cores allows (at least 1)."""
+    return max(1, min(case["dem"]["ranks"], cores // beds))
+
+
+@dataclass
+class Bed:
+    """One bed as the study's pool and launcher see a run (name, dir, results, text, ranks)."""
+    index: int
+    seed: int
+    dir: Path  # its case folder (case.toml, run.log)
+    results: Path  # its run folder
+    text: str  # its case.toml
+    ranks: int
+    estimate_s: float = 60.0  # equal weights: every bed is the same work
+
+    @property
+    def name(self) -> str:
+        return f"bed_{self.index}"
+
+
+def bed_folder(out, index: int) -> Path:
+    return Path(out) / BEDS_DIR / f"bed_{index}"
+
+
+def bed_case_text(case: dict, index: int, seed: int, ranks: int, out) -> str:
+    """The case of one bed: every key as the run uses it (fidelity 'fixed'), its seed, one bed."""
+    from .case import used_case_text
+
+    c = copy.deepcopy({k: v for k, v in case.items() if not k.startswith("_")})
+    sec, key = SEED_KEYS[case["case"]["kind"]]
+    c[sec][key] = seed
+    c["dem"]["beds"], c["dem"]["ranks"] = 1, ranks
+    c["case"]["name"] = f"{case['case']['name']}-bed{index}"
+    c["_path"] = case["_path"]
+    return (f"# Bed {index} of the multi-bed run in {Path(out)} (written by the coupler: edit {case['_path']}).\n"
+            + used_case_text(c))
+
+
+_RANKS_LINE = re.compile(r"^ranks = \d+$", re.M)
+
+
+def plan(case: dict, out, indices, cores: int | None = None, write: bool = True) -> list[Bed]:
+    """The beds of ``indices``, their case files written (``write``). A bed whose case folder
+    holds its case with other dem.ranks keeps that file (a resumed run keeps its checkpoints)."""
+    indices = list(indices)
+    cores = cores or available_cores()
+    ranks = ranks_each(case, len(indices), cores)
+    seeds = bed_seeds(case[SEED_KEYS[case["case"]["kind"]][0]][SEED_KEYS[case["case"]["kind"]][1]],
+                      max(indices) + 1)
+    beds = []
+    for i in indices:
+        where = Path(out) / BEDS_DIR / CASES_DIR / f"bed_{i}"
+        text = bed_case_text(case, i, seeds[i], ranks, out)
+        path = where / "case.toml"
+        try:
+            old = path.read_text(encoding="utf-8")
+        except OSError:
+            old = None
+        r = ranks
+        if old is not None and old != text and _RANKS_LINE.sub("", old) == _RANKS_LINE.sub("", text):
+            text, r = old, int(_RANKS_LINE.search(old).group().split("=")[1])
+        if old != text and write:
+            where.mkdir(parents=True, exist_ok=True)
+            path.write_text(text, encoding="utf-8")
+        beds.append(Bed(i, seeds[i], where, bed_folder(out, i), text, r))
+    return beds
+
+
+def run_more_beds(case: dict, out, indices, quiet: bool = False, cores: int | None = None,
+                  resume: bool = True) -> dict[int, str]:
+    """Run the beds of ``indices`` (done ones are kept; ``resume``: one stopped with a checkpoint
+    continues) in parallel; returns {index: status from its summary.json}. Ctrl-C / SIGTERM
+    stops them (each records 'interrupted') and is raised again."""
+    from .study import runs
+    from .study.local import run_pool
+
+    cores = cores or available_cores()
+    beds = plan(case, out, indices, cores)
+    jobs = []
+    for bed in beds:
+        st = runs.state(bed)
+        if st == runs.BUSY:
+            raise UserError(f"bed {bed.index} of {out} is being run by another process ({bed.results}); wait for it.")
+        if st != runs.DONE:
+            jobs.append((bed, runs.RESUME if (resume and st == runs.RESUME) else runs.PENDING))
+    if jobs:
+        stream = open(os.devnull, "w") if quiet else sys.stderr
+        try:
+            run_pool(jobs, cores, out=stream, label="beds")
+        finally:
+            if quiet:
+                stream.close()
+    return {bed.index: runs.summary(bed).get("status", "not run") for bed in beds}
+
+
+def bed_summaries(out) -> dict[int, dict]:
+    """{index: summary} of every bed folder in RESULTS/beds/ (any status)."""
+    import json
+
+    found = {}
+    for p in sorted((Path(out) / BEDS_DIR).glob("bed_*/summary.json")):
+        try:
+            found[int(p.parent.name.split("_")[1])] = json.loads(p.read_text())
+        except (OSError, ValueError, IndexError):
+            continue
+    return dict(sorted(found.items()))
+
+
+def combine_beds(case: dict, out, summary: dict, indices=None) -> dict:
+    """Combine the beds of ``indices`` (default: every bed folder there) into ``summary`` and
+    write the top-level files of RESULTS (coupler/bed_report.py); returns ``summary``."""
+    from .bed_report import write_combined
+
+    found = bed_summaries(out)
+    if indices is not None:
+        found = {i: s for i, s in found.items() if i in set(indices)}
+    return write_combined(case, Path(out), summary, found)
+
+
+def run_beds(case: dict, checks: list, out, quiet: bool = False, resume: bool = False, fresh: bool = False) -> dict:
+    """The runner's path for dem.beds > 1: the results folder locked, the beds run, combined,
+    reported (summary.json of every status, report.html)."""
+    from . import run_report
+    from .case import used_case_text
+    from .results import write_summary
+    from .run_folder import RunFolder
+    from .runner import WARNING, engine_versions
+
+    out = Path(out)
+    if not (resume or fresh):
+        _refuse_to_discard(case, out)
+    n = case["dem"]["beds"]
+    with RunFolder(out, resume=resume):
+        summary = {"case": case["case"]["name"], "kind": case["case"]["kind"], "status": "running",
+                   "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "engines": engine_versions(case),
+                   "checks": checks, "fidelity": case.get("_fidelity"), "_out": str(out),
+                   "beds": {"requested": n}}
+        shutil.copy(case["_path"], out / "case.toml")
+        (out / "case_used.toml").write_text(used_case_text(case), encoding="utf-8")
+        warned = [c[len(WARNING):] for c in checks if c.startswith(WARNING)]
+        if warned and not quiet:
+            print("\n".join(WARNING + w for w in warned), flush=True)
+        write_summary(out, summary)
+        t0 = time.perf_counter()
+        try:
+            cores = available_cores()
+            if not quiet:
+                r = ranks_each(case, n, cores)
+                print(f"{case['case']['name']}: {n} independent beds on {cores} core{'s' * (cores > 1)}, "
+                      f"{r} DEM rank{'s' * (r > 1)} each; their runs in {out / BEDS_DIR}", file=sys.stderr, flush=True)
+            run_more_beds(case, out, range(n), quiet=quiet, cores=cores, resume=resume)
+            combine_beds(case, out, summary, range(n))
+            summary["wall_time_s"] = {**(summary.get("wall_time_s") or {}), "total": time.perf_counter() - t0}
+            write_summary(out, summary)
+        except KeyboardInterrupt as exc:
+            summary["status"], summary["error"] = "interrupted", f"interrupted by {exc.args[0] if exc.args else 'SIGINT'}"
+            write_summary(out, summary)
+            exc.results = str(out)
+            raise
+        except UserError as exc:
+            summary["status"], summary["error"] = "failed", str(exc)
+            write_summary(out, summary)
+            raise
+        except Exception as exc:  # a bug: keep the beds and the traceback
+            import traceback
+
+            summary["status"], summary["error"] = "crashed", "".join(traceback.format_exception(exc))
+            write_summary(out, summary)
+            raise
+        finally:
+            run_report.finish(out, summary, quiet=quiet)
+    return summary
+
+
+def _refuse_to_discard(case: dict, out: Path) -> None:
+    """A stopped multi-bed run whose beds could continue is not wiped without being asked."""
+    from .runner import _previous_summary
+    from .study import runs
+
+    if _previous_summary(out).get("status") in (None, "done") or not (out / BEDS_DIR).is_dir():
+        return
+    stopped = [b.index for b in plan(case, out, range(case["dem"]["beds"]), write=False) if runs.state(b) == runs.RESUME]
+    if stopped:
+        raise UserError(f"the multi-bed run in {out} stopped with bed(s) {', '.join(map(str, stopped))} able to "
+                        f"continue (summary.json says '{_previous_summary(out).get('status')}'): add --resume to "
+                        "continue them (finished beds are kept), or --fresh to discard every bed and start again.")

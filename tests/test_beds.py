@@ -1,0 +1,251 @@
+"""Independent beds (dem.beds, issue 21): the combination on synthetic numbers, the seeds
+every bed and every LIGGGHTS insertion gets, the one-bed note; and one real two-bed run of
+the reduced seed conveyor whose combined summary is checked against its beds' own."""
+import json
+import math
+import random
+
+import numpy as np
+import pytest
+
+from adapters.liggghts_scripts import insertion_seeds
+from coupler import bed_statistics as bs
+from coupler.beds import SEED_MIN, bed_seeds, ranks_each
+from coupler.errors import CaseError, UserError
+from coupler.sections import SEED_MAX, is_prime
+from conftest import ROOT, run_case_to
+
+QUICK = ROOT / "cases" / "three_idlers_quick"
+
+
+# --------------------------------------------------------------------------- the combination
+def test_t_quantiles():
+    # one degree of freedom is the Cauchy distribution: t = tan(pi p / 2) exactly
+    assert bs.t_quantile(bs.P95, 1) == pytest.approx(math.tan(math.pi * 0.95 / 2), rel=1e-9)  # 12.706
+    assert bs.t_quantile(bs.P68, 1) == pytest.approx(math.tan(math.pi * bs.P68 / 2), rel=1e-9)  # 1.837
+    assert bs.t_quantile(bs.P95, 3) == pytest.approx(3.182446, rel=1e-6)  # tables: t(0.975, 3)
+    # many degrees of freedom: the normal's 1 and 1.96
+    assert bs.t_quantile(bs.P68, 10**7) == pytest.approx(1.0, rel=1e-5)
+    assert bs.t_quantile(bs.P95, 10**7) == pytest.approx(1.959964, rel=1e-5)
+
+
+def test_two_beds_apart_give_the_between_bed_error():
+    c = bs.combine([400.0, 404.0], [0.8, 0.6])
+    s = 4.0 / math.sqrt(2)
+    assert c.n == 2 and c.mean == 402.0 and c.between_bed_sd == pytest.approx(s)
+    assert c.within_window_se == pytest.approx(math.sqrt((0.64 + 0.36) / 2))
+    assert c.se == pytest.approx(s / math.sqrt(2)) and not c.floor_applied  # 2.0 N, not the windows' 0.5
+    t68, t95 = math.tan(math.pi * bs.P68 / 2), math.tan(math.pi * 0.95 / 2)
+    assert c.interval_68 == pytest.approx((402 - t68 * 2.0, 402 + t68 * 2.0))
+    assert c.interval_95 == pytest.approx((402 - t95 * 2.0, 402 + t95 * 2.0))
+
+
+def test_the_window_floor_protects_a_lucky_small_scatter():
+    c = bs.combine([10.0, 10.001, 9.9995], [1.0, 1.0, 1.0])
+    assert c.between_bed_sd < 0.001
+    assert c.se == pytest.approx(1.0 / math.sqrt(3)) and c.floor_applied
+    # without window errors there is no floor
+    assert bs.combine([10.0, 10.001]).se == pytest.approx(0.001 / 2) and bs.combine([10.0, 10.001]).within_window_se is None
+    # a bed without its window error: no floor either, the scatter alone
+    assert bs.combine([10.0, 10.001], [1.0, None]).se == pytest.approx(0.001 / 2)
+
+
+def test_one_bed_keeps_its_window_error_and_has_no_interval():
+    c = bs.combine([61.8], [0.16])
+    assert (c.n, c.mean, c.se, c.within_window_se) == (1, 61.8, 0.16, 0.16)
+    assert c.between_bed_sd is None and c.interval_68 is None and c.interval_95 is None
+
+
+def test_combine_arrays_is_combine_element_by_element():
+    x, e = np.array([[1.0, 5.0], [3.0, 5.001]]), np.array([[0.1, 1.0], [0.1, 1.0]])
+    mean, se = bs.combine_arrays(x, e)
+    for j in range(2):
+        c = bs.combine(x[:, j], e[:, j])
+        assert mean[j] == pytest.approx(c.mean) and se[j] == pytest.approx(c.se)
+
+
+def test_combine_tree_pairs_values_with_their_errors():
+    beds = [{"loads_N": {"Fr1a": 60.0, "Fr2a": 400.0}, "loads_se_N": {"Fr1a": 0.2, "Fr2a": 0.8},
+             "metrics": {"sag_m": 0.012, "sag_se_m": 1e-4, "per_span_N": [1.0, 2.0], "per_span_se_N": [0.1, 0.1],
+                         "f_eq": 1.5e-3, "f_eq_se": 3e-5, "name": "roll gap", "cross_section_m2": 0.07,
+                         "one_way": None, "count": 7}},
+            {"loads_N": {"Fr1a": 62.0, "Fr2a": 404.0}, "loads_se_N": {"Fr1a": 0.2, "Fr2a": 0.6},
+             "metrics": {"sag_m": 0.013, "sag_se_m": 1e-4, "per_span_N": [3.0, 2.0], "per_span_se_N": [0.1, 0.1],
+                         "f_eq": 1.7e-3, "f_eq_se": 3e-5, "name": "roll gap", "cross_section_m2": 0.08,
+                         "one_way": None, "count": 8}}]
+    means, found = bs.combine_tree(beds)
+    assert set(found) == {"loads_N.Fr1a", "loads_N.Fr2a", "metrics.sag_m", "metrics.per_span_N.0",
+                          "metrics.per_span_N.1", "metrics.f_eq"}  # 'cross_section' is no '_se' pair
+    assert means["loads_N"]["Fr2a"] == 402.0 and means["loads_se_N"]["Fr2a"] == pytest.approx(2.0)
+    assert means["metrics"]["sag_se_m"] == pytest.approx(found["metrics.sag_m"].se)
+    assert means["metrics"]["per_span_N"] == [2.0, 2.0] and means["metrics"]["per_span_se_N"][1] == pytest.approx(
+        0.1 / math.sqrt(2))  # equal beds: the floor
+    assert means["metrics"]["name"] == "roll gap" and means["metrics"]["one_way"] is None
+    assert means["metrics"]["count"] == 7.5 and means["metrics"]["cross_section_m2"] == pytest.approx(0.075)
+
+
+def test_mean_csv_averages_columns_and_combines_their_errors(tmp_path):
+    from coupler.bed_report import mean_csv
+
+    for i, (w, se) in enumerate(((-0.010, 1e-5), (-0.012, 1e-5))):
+        (tmp_path / f"b{i}.csv").write_text(f"x [m],w [m],w_se [m]\n0,0,0\n0.5,{w},{se}\n")
+    mean_csv([tmp_path / "b0.csv", tmp_path / "b1.csv"], tmp_path / "mean.csv")
+    rows = (tmp_path / "mean.csv").read_text().splitlines()
+    assert rows[0] == "x [m],w [m],w_se [m]"
+    x, w, se = map(float, rows[2].split(","))
+    assert (x, w) == (0.5, pytest.approx(-0.011)) and se == pytest.approx(0.001)
+
+
+def test_no_bed_done_fails_with_every_beds_error(tmp_path):
+    from coupler.bed_report import write_combined
+
+    case = {"case": {"kind": "conveyor"}, "bulk": {"seed": 15485863}}
+    found = {0: {"status": "failed", "error": "the DEM run reported an error"},
+             1: {"status": "crashed", "error": "Traceback (most recent call last):\n  ...\nValueError: x"}}
+    with pytest.raises(UserError, match=r"none of the 2 beds.*bed 0 \(seed 15485863\) failed: the DEM.*"
+                                        r"bed 1 \(seed \d+\) crashed: ValueError: x"):
+        write_combined(case, tmp_path, {"beds": {"requested": 2}}, found)
+
+
+# --------------------------------------------------------------------------- seeds
+def _seeds_to_check():
+    rng = random.Random(21)
+    edges = [10007, 15485863, 15485867, 15485917, 32452843, 32452867, SEED_MAX]
+    primes = [p for p in (rng.randrange(SEED_MIN, SEED_MAX) for _ in range(6000)) if is_prime(p)]
+    return edges + primes
+
+
+def test_every_liggghts_seed_of_an_insertion_is_a_distinct_prime():
+    """For any accepted case seed (a prime > 10000, < 2^31): the insertion's, the distribution's
+    and every template's seed are primes > 10000 and all different (LIGGGHTS 3.8 aborts otherwise)."""
+    seeds = _seeds_to_check()
+    assert len(seeds) > 200
+    for seed in seeds:
+        for n in (1, 3):
+            templates, dist = insertion_seeds(seed, n)
+            every = [seed, *templates, dist]
+            assert len(set(every)) == len(every), (seed, every)
+            assert all(is_prime(s) and 10000 < s <= SEED_MAX for s in every), (seed, every)
+    # the seeds every run has had stay where no collision moves them: old runs repeat exactly
+    assert insertion_seeds(15485863, 2) == ([15485867, 15485917], 32452843)
+    assert insertion_seeds(32452843, 1) == ([15485867], 32452867)
+    assert insertion_seeds(15485867, 1) == ([15485917], 32452843)
+
+
+def test_bed_seeds_are_distinct_primes_and_bed_0_is_the_case_seed():
+    for seed in _seeds_to_check()[:300]:
+        s = bed_seeds(seed, 8)
+        assert s[0] == seed and len(set(s)) == 8
+        assert all(is_prime(x) and SEED_MIN <= x <= SEED_MAX for x in s)
+        assert bed_seeds(seed, 3) == s[:3]  # bed k's seed does not depend on how many beds run
+    assert len(set(bed_seeds(15485863, 64))) == 64
+
+
+def test_ranks_per_bed():
+    case = {"dem": {"ranks": 2}}
+    assert ranks_each(case, 2, 2) == 1  # 2 beds on 2 cores: one rank each
+    assert ranks_each(case, 2, 4) == 2  # the cores hold beds x dem.ranks
+    assert ranks_each(case, 4, 2) == 1
+
+
+def test_beds_refused_for_a_kind_not_built_for_them(tmp_path):
+    from coupler.case import load_case
+
+    case = tmp_path / "rig"
+    case.mkdir()
+    text = (ROOT / "cases" / "test_rig_quick" / "case.toml").read_text()
+    (case / "case.toml").write_text(text.replace("[dem]\n", "[dem]\nbeds = 2\n"))
+    with pytest.raises(CaseError, match=r"dem\.beds.*1 for a 'test_rig' case.*conveyor"):
+        load_case(case)
+    (case / "case.toml").write_text((QUICK / "case.toml").read_text().replace("[dem]\n", "[dem]\nbeds = 65\n"))
+    with pytest.raises(CaseError, match=r"dem\.beds.*<= 64"):
+        load_case(case)
+
+
+# --------------------------------------------------------------------------- one bed says so
+def test_typical_scatter_from_the_measurement_or_the_benchmarks_file(tmp_path):
+    t = bs.typical_scatter(tmp_path / "none.csv")
+    assert t["Fr3a"]["relative_sd"] == 0.023 and t["sag_mid_span"]["relative_sd"] == 0.018
+    assert t["Fr1a"]["source"] == "issue 21, six beds of three_idlers_quick" and t["Fr1a"]["beds"] == 6
+    f = tmp_path / "bed_scatter.csv"
+    f.write_text("output,relative_sd,beds,scene,source\nFr1a,0.012,8,three_idlers,benchmarks/error_coverage.py\n")
+    assert bs.typical_scatter(f) == {"Fr1a": {"relative_sd": 0.012, "beds": 8, "scene": "three_idlers",
+                                              "source": "benchmarks/error_coverage.py"}}
+    f.write_text("output,relative_sd\nFr1a,zero\n")  # broken: the measurement, and the reason
+    t = bs.typical_scatter(f)
+    assert t["Fr1a"]["relative_sd"] == 0.007 and "unreadable" in t["Fr1a"]["source"]
+
+
+def test_table1_only_for_the_seed_geometry():
+    from coupler import analytic
+    from coupler.scenes.conveyor_report import seed_scene_differences
+
+    case = {"belt": {"width": 0.8, "pitch": 1.0, "troughing_angle_deg": 30.0, "centre_roll": 0.315,
+                     "tension": 10e3, "speed": 2.0}, "bulk": {"cross_section": 0.07, "bulk_density": 1400.0}}
+    assert seed_scene_differences(case) == []
+    case["belt"]["tension"] = 10.05e3  # within 1 %
+    assert seed_scene_differences(case) == []
+    case["belt"]["width"], case["belt"]["troughing_angle_deg"] = 1.2, 35.0
+    assert seed_scene_differences(case) == ["belt.width = 1.2 (the seed's: 0.8 m)",
+                                            "belt.troughing_angle_deg = 35 (the seed's: 30 deg)"]
+    t = analytic.baseline_table({})
+    assert "Table 1" in analytic.format_baseline_table(t, analytic.SEED_TABLE1["fem_dem"])
+    assert "Table 1" not in analytic.format_baseline_table(t, analytic.SEED_TABLE1["fem_dem"], seed_columns=False)
+
+
+# --------------------------------------------------------------------------- a real two-bed run
+def test_two_beds_combine_into_the_top_level_results(tmp_path):
+    """The reduced seed conveyor one-way, dem.beds = 2 (the two beds in parallel): RESULTS/beds/
+    holds two ordinary runs, the top level their combination by the formulas above."""
+    case = tmp_path / "case"
+    case.mkdir()
+    text = (QUICK / "case.toml").read_text().replace('mode = "two-way"', 'mode = "one-way"')
+    text = text.replace("ranks = 1", "ranks = 1\nbeds = 2") + "\n[output]\nvtk = false\nplots = false\n"
+    (case / "case.toml").write_text(text)
+    out = tmp_path / "results"
+    top, res = run_case_to(case, out)
+    assert top["status"] == "done", top.get("error")
+    b = top["beds"]
+    assert (b["requested"], b["combined"], b["failed"]) == (2, 2, [])
+    seed = 15485863  # the quick case leaves bulk.seed at its default
+    beds = [json.loads((out / "beds" / f"bed_{i}" / "summary.json").read_text()) for i in range(2)]
+    assert all(s["status"] == "done" and s["error_bars"] == "this bed's window only" for s in beds)
+    used = [(out / "beds" / f"bed_{i}" / "case_used.toml").read_text() for i in range(2)]
+    assert f"\nseed = {seed}\n" in used[0] and f"\nseed = {b['seeds'][1]}\n" in used[1] and b["seeds"][1] != seed
+    assert "[beds" in res.stderr and "bed_1: done" in res.stderr  # progress lines name the beds
+    t68, t95 = math.tan(math.pi * bs.P68 / 2), math.tan(math.pi * 0.95 / 2)  # Student t, 1 degree of freedom
+    checked = 0
+    for k in ("Fr1a", "Fr1b", "Fr2a", "Fr2b", "Fr3a", "Fr3b", "sag"):
+        v_path, se_path = (("metrics", "sag_mid_span_m"), ("metrics", "sag_mid_span_se_m")) if k == "sag" else (
+            ("bearing_loads_middle_station_N", k), ("bearing_loads_middle_station_se_N", k))
+        x = [s[v_path[0]][v_path[1]] for s in beds]
+        e = [s[se_path[0]][se_path[1]] for s in beds]
+        mean, s_ = (x[0] + x[1]) / 2, abs(x[0] - x[1]) / math.sqrt(2)
+        se = max(s_ / math.sqrt(2), math.sqrt((e[0] ** 2 + e[1] ** 2) / 2 / 2))
+        assert top[v_path[0]][v_path[1]] == pytest.approx(mean, rel=1e-12)
+        assert top[se_path[0]][se_path[1]] == pytest.approx(se, rel=1e-12)
+        o = b["outputs"][".".join(v_path)]
+        assert o["beds"] == 2 and o["between_bed_sd"] == pytest.approx(s_, rel=1e-12)
+        # scipy's t quantile is exact to ~1e-11 relative (against the closed form tan(pi p / 2))
+        assert o["interval_68"] == pytest.approx([mean - t68 * se, mean + t68 * se], rel=1e-9)
+        assert o["interval_95"] == pytest.approx([mean - t95 * se, mean + t95 * se], rel=1e-9)
+        checked += 1
+    assert checked == 7
+    # the flexure resistance and its error come through the same rule
+    fx = [s["flexure_resistance"]["resistance_N"] for s in beds]
+    assert top["flexure_resistance"]["resistance_N"] == pytest.approx(sum(fx) / 2, rel=1e-12)
+    # the files at the top say what they hold
+    txt = (out / "bearing_loads.txt").read_text()
+    assert "mean of 2 beds" in txt and "Independent beds: 2 combined of 2" in txt and "window only" not in txt
+    csv = (out / "bearing_loads.csv").read_text()
+    assert "\nbetween_bed_sd," in csv and "\ninterval_95_high," in csv
+    assert len((out / "beds.csv").read_text().strip().splitlines()) == 3
+    w = [np.genfromtxt(d / "deflection_longitudinal.csv", delimiter=",", skip_header=1)
+         for d in (out / "beds" / "bed_0", out / "beds" / "bed_1", out)]
+    assert np.allclose(w[2][:, 1], (w[0][:, 1] + w[1][:, 1]) / 2, rtol=1e-8, atol=1e-12)
+    html = (out / "report.html").read_text()
+    assert f">{top['bearing_loads_middle_station_N']['Fr2a']:.1f}<" in html and "mean of 2 beds" in html
+    # a study counts this run as one: collect reads the combined numbers
+    from coupler.study.collect import metrics
+
+    assert metrics(top)["Fr2a [N]"] == top["bearing_loads_middle_station_N"]["Fr2a"]

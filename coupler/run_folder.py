@@ -8,14 +8,22 @@ for the life of the run: it is released by the kernel however the process ends.
 """
 from __future__ import annotations
 
+import contextlib
 import fcntl
+import json
 import os
 import shutil
+import socket
+import time
 from pathlib import Path
 
 from .errors import UserError
+from .results import write_summary
 
 LOCK = ".coupler.lock"
+# Python's own trace of a fatal signal in the run's process (faulthandler: SIGSEGV, SIGABRT,
+# SIGBUS, SIGFPE, SIGILL), written while the run holds the folder; removed when it stays empty.
+FAULT_TRACE = "fault_trace.txt"
 # What a run writes at the top of its folder; anything else there is not the coupler's.
 RESULT_SUFFIXES = (".csv", ".png", ".xdmf", ".h5", ".vtu", ".pvd", ".json", ".txt", ".toml", ".html")
 WORK_DIRS = ("dem", "beds")  # the engines' working areas and a multi-bed run's beds, removed before a run starts
@@ -53,7 +61,7 @@ class RunFolder:
                             "one its own folder with --out.") from None
         self._fh.seek(0)
         self._fh.truncate()
-        self._fh.write(f"pid {os.getpid()}\n")
+        self._fh.write(f"pid {os.getpid()} on {socket.gethostname()}, started {time.strftime('%Y-%m-%dT%H:%M:%S%z')}\n")
         self._fh.flush()
         if self.resume:
             self._check_resumable()
@@ -106,3 +114,83 @@ class RunFolder:
             fcntl.flock(self._fh, fcntl.LOCK_UN)
             self._fh.close()
         return False
+
+
+def record_dead_run(out, how: str | None = None) -> str | None:
+    """A run whose process died where Python could not write its summary (SIGKILL, the kernel's
+    out-of-memory killer, PETSc's MPI_Abort, a segfault in gmsh or DOLFINx) leaves summary.json
+    at 'running' while nobody holds the folder's lock (the kernel releases a flock however its
+    holder ends). Such a run is recorded as 'crashed' here, with the pid its lock names and what is
+    known of its end (``how``: its exit status, when the caller saw it; else unknown). Returns the
+    one line to tell the user, or None when there is no dead run (or the folder is not writable)."""
+    out = Path(out)
+    path = out / "summary.json"
+    if _status(path) != "running":
+        return None
+    try:
+        with free_lock(out) as fh:
+            if fh is None:
+                return None  # the run is alive
+            try:
+                summary = json.loads(path.read_text())
+            except ValueError:
+                return None
+            if summary.get("status") != "running":  # it ended while we looked
+                return None
+            fh.seek(0)
+            holder = fh.read().strip()  # what the dead run wrote: pid, host, start
+            who = holder if holder.startswith("pid ") else "its process"
+            now = time.strftime("%Y-%m-%dT%H:%M:%S%z")
+            trace = _fault_trace(out)
+            fatal = next((ln.strip() for ln in trace.splitlines() if ln.startswith("Fatal Python error")), "")
+            end = how or (fatal.removeprefix("Fatal Python error: ") if fatal else
+                          "its signal or exit code is unknown")
+            summary["status"] = "crashed"
+            summary["error"] = (f"the run ({who}) ended without writing a record ({end}): killed (SIGKILL, out "
+                                "of memory) or crashed below Python (PETSc, gmsh, MPI, a segfault); summary.json "
+                                f"still said 'running' and no process held {out / LOCK}. Found and recorded at {now}.")
+            if trace:
+                summary["fault_trace"] = trace[-8000:]  # Python's trace of the fatal signal (faulthandler)
+            write_summary(out, summary)
+    except OSError:  # no lock file can be opened, or summary.json not written: a folder not writable
+        return None
+    return f"the earlier run in {out} ({who}) ended without a record ({end}); its summary.json now says 'crashed'."
+
+
+@contextlib.contextmanager
+def free_lock(out):
+    """The folder's lock, held for the block if no run holds it: yields its open file, or None
+    while a run holds it. OSError when the lock file cannot be opened."""
+    with open(Path(out) / LOCK, "a+") as fh:
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            yield None
+            return
+        try:
+            yield fh
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
+
+
+def is_locked(out) -> bool:
+    """A run holds the folder (False too where no lock file can be opened: nobody holds one)."""
+    try:
+        with free_lock(out) as fh:
+            return fh is None
+    except OSError:
+        return False
+
+
+def _status(path: Path):
+    try:
+        return json.loads(path.read_text()).get("status")
+    except (OSError, ValueError, AttributeError):
+        return None
+
+
+def _fault_trace(out: Path) -> str:
+    try:
+        return (out / FAULT_TRACE).read_text(errors="replace").strip()
+    except OSError:
+        return ""

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import errno
+import faulthandler
 import os
 import platform
 import shutil
@@ -19,7 +20,7 @@ from .checkpoint import Checkpoints
 from .errors import CaseError, EngineError, UserError
 from .results import write_summary
 from .transfer_resolution import check as check_transfer_resolution
-from .run_folder import RunFolder
+from .run_folder import FAULT_TRACE, RunFolder, record_dead_run
 from .sections import RAYLEIGH_LIMIT, RAYLEIGH_LIMIT_SOURCE
 
 
@@ -105,6 +106,9 @@ def run_case(case_dir: Path, out: Path | None = None, quiet: bool = False, resum
     case = load_case(case_dir)
     checks = preflight(case)
     out = Path(out) if out else Path(case_dir) / "results"
+    said = record_dead_run(out)  # an earlier run there that died without a word: say so, and record it
+    if said:
+        print("note: " + said, file=sys.stderr, flush=True)
     if not (resume or fresh):
         _refuse_to_discard(out, case)
     if resume and not _scene(case).resumable:
@@ -142,22 +146,54 @@ def _run(case, checks, out, quiet, resume=None):
         shutil.copy(case["_path"], out / "case.toml")
         (out / "case_used.toml").write_text(used_case_text(case), encoding="utf-8")
     else:  # the same run, continued: its earlier entries stay, the resumption is recorded
-        summary = {**_previous_summary(out), **summary, "started": _previous_summary(out).get("started")}
+        before = _previous_summary(out)
+        summary = {**before, **summary, "started": before.get("started")}
         summary.pop("error", None)
+        summary.pop("fault_trace", None)
         summary.setdefault("resumed", []).append({"at": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
-                                                  "from_iteration": resume["loop"].iteration})
+                                                  "from_iteration": resume["loop"].iteration,
+                                                  "after": {k: before.get(k) for k in ("status", "error")}})
     warned = [c[len(WARNING):] for c in checks if c.startswith(WARNING)]
     if warned:  # the scenes append theirs
         summary.setdefault("warnings", []).extend(w for w in warned if w not in summary.get("warnings", []))
         if not quiet:
             print("\n".join(WARNING + w for w in warned), flush=True)
     write_summary(out, summary)
+    trace = _trace_faults(out)
     try:
         return _run_scene(case, out, summary, quiet, resume)
     finally:
         # Every status (done, failed, interrupted, crashed) gets its report; it never raises,
         # so the run's own error stays the one the user sees.
         run_report.finish(out, summary, quiet=quiet)
+        _untrace_faults(out, trace)
+
+
+def _trace_faults(out):
+    """Python's trace of a fatal signal in this process (a segfault in gmsh or DOLFINx, an abort)
+    into the run folder: the call that later finds the dead run quotes it (run_folder)."""
+    try:
+        fh = open(Path(out) / FAULT_TRACE, "w")
+    except OSError:
+        return None
+    before = faulthandler.is_enabled()  # pytest, or python -X faulthandler, may have it on stderr
+    faulthandler.enable(file=fh, all_threads=True)
+    return fh, before
+
+
+def _untrace_faults(out, trace):
+    if trace is None:
+        return
+    fh, before = trace
+    faulthandler.disable()
+    if before:
+        faulthandler.enable(file=sys.__stderr__, all_threads=True)
+    fh.close()
+    try:
+        if (Path(out) / FAULT_TRACE).stat().st_size == 0:  # nothing went wrong below Python
+            (Path(out) / FAULT_TRACE).unlink()
+    except OSError:
+        pass
 
 
 def _refuse_to_discard(out, case):

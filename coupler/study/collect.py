@@ -10,9 +10,11 @@ from __future__ import annotations
 
 import csv
 import json
+import sys
 from pathlib import Path
 
 from ..report_html import TABLE1_KEYS
+from ..run_folder import record_dead_run
 from .columns import CSV_FILE, label, study_keys, units as _units
 from .spec import Study, load_study
 
@@ -38,6 +40,9 @@ def rows(study: Study) -> list[dict]:
     out = []
     for spec in study.runs:
         results = study.run_dir(spec) / "results"
+        said = record_dead_run(results)  # a run that died unrecorded is 'crashed', not 'running', in the table
+        if said:
+            print(f"{spec.name}: {said}", file=sys.stderr)
         try:
             s = json.loads((results / "summary.json").read_text())
         except (OSError, ValueError):

@@ -9,14 +9,23 @@ budget's DEM estimates (coupler/budget.py), so a long run counts for more than a
 from __future__ import annotations
 
 import os
+import signal
 import sys
 import time
 
 from ..errors import UserError
 from ..progress import Progress
+from ..run_folder import record_dead_run
 from .launch import Launched, log_tail, outcome
 
 clock = Progress._clock
+
+
+def _signal_name(n: int) -> str:
+    try:
+        return signal.Signals(n).name
+    except ValueError:
+        return f"signal {n}"
 
 
 def machine_cores() -> int:
@@ -65,6 +74,8 @@ def run_pool(jobs, cores: int, start=Launched, out=None, poll: float = 0.5, ever
                 running.remove(job)
                 codes[job.run.name] = rc
                 done_w += weight[job.run.name]
+                # a run killed outright (SIGKILL, out of memory, a crash below Python) wrote no record: its exit does
+                record_dead_run(job.run.results, f"exit code {rc}" if rc >= 0 else f"killed by {_signal_name(-rc)}")
                 say(f"{job.run.name}: {outcome(job.run)}")
                 if rc not in (0, 2):  # a crash: show its last lines here, not only in the log
                     print(log_tail(job.log), file=out)

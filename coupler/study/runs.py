@@ -11,15 +11,16 @@ A case.toml is rewritten only when its text changes: an unchanged file keeps its
 from __future__ import annotations
 
 import copy
-import fcntl
 import json
 import os
+import sys
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 from ..budget import Estimate
 from ..errors import CaseError, UserError
+from ..run_folder import is_locked, record_dead_run
 from . import toml_out
 from .spec import RunSpec, Study
 
@@ -165,6 +166,9 @@ def state(run: Run) -> str:
 
     if _locked(run.results):
         return BUSY
+    said = record_dead_run(run.results)  # 'running' with nobody holding the folder: it died unrecorded
+    if said:
+        print(f"{run.name}: {said}", file=sys.stderr)
     s = summary(run)
     if not s:
         return PENDING
@@ -180,16 +184,4 @@ def state(run: Run) -> str:
 
 
 def _locked(results: Path) -> bool:
-    from ..run_folder import LOCK
-
-    try:
-        fh = open(results / LOCK, "a+")
-    except OSError:
-        return False
-    with fh:
-        try:
-            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            return True
-        fcntl.flock(fh, fcntl.LOCK_UN)
-    return False
+    return is_locked(results)

@@ -31,6 +31,10 @@ from typing import Callable
 from .engine_error import EngineError
 
 MARK = "@@done"
+_STL_READ = re.compile(r"Reading STL file '([^']+)'")  # LIGGGHTS' line for each wall file it reads
+# Where a crash report starts: Open MPI's signal handler ('[host:pid] *** Process received signal') or
+# its MPI_ABORT banner (a line of dashes, then 'MPI_ABORT was invoked ...').
+_CRASH_REPORT = re.compile(r"^(\[[^\]]*:\d+\]|-{20,}|MPI_ABORT)")
 SILENCE_TIMEOUT = 600.0  # s without any output line while a block runs: LIGGGHTS hangs
 _EOF = None  # what the reader thread queues when LIGGGHTS' stdout closes
 
@@ -59,6 +63,7 @@ class LiggghtsProcess:
         self.log = self.workdir / "log.liggghts"
         self.on_line = on_line
         self.tail: collections.deque[str] = collections.deque(maxlen=40)
+        self.last_wall: str | None = None  # the STL file LIGGGHTS read last (its own words, in its output)
         self.n_blocks = 0
         exe = find_executable(executable)
         if exe is None:
@@ -115,7 +120,8 @@ class LiggghtsProcess:
             self.proc.stdin.write(f"include {rel}\nprint \"{marker}\"\n")
             self.proc.stdin.flush()
         except (BrokenPipeError, OSError):
-            self._fail(path, "stopped before this block could be sent.")
+            self._drain()  # what it printed as it died, and its exit code
+            self._fail(path, "stopped before this block could be sent: " + self._ended(path))
         t_block = time.monotonic()
         try:
             while True:
@@ -127,10 +133,10 @@ class LiggghtsProcess:
                     self._fail(path, what)
                 if line is None:
                     self.proc.wait()
-                    self._fail(path, f"stopped with exit code {self.proc.returncode}.")
+                    self._fail(path, self._ended(path))
                 if line.strip() == marker:
                     return
-                self.tail.append(line)
+                self._seen(line)
                 if line.startswith("ERROR"):
                     # LIGGGHTS exits after an error; collect what it still prints.
                     self._drain()
@@ -190,17 +196,58 @@ class LiggghtsProcess:
                 break
             if line is None:
                 break
-            self.tail.append(line)
+            self._seen(line)
         try:
             self.proc.wait(timeout=max(0.1, timeout - (time.monotonic() - t0)))
         except subprocess.TimeoutExpired:
             self._kill_tree()
 
+    def _seen(self, line: str):
+        self.tail.append(line)
+        if line.startswith("Reading STL file"):
+            m = _STL_READ.match(line)
+            self.last_wall = m.group(1) if m else self.last_wall
+
+    def _ended(self, path: Path) -> str:
+        """How LIGGGHTS ended without an ERROR line: a crash or an MPI_ABORT says so, with the
+        last wall file it read and its last words (3.8 crashes silently on a truncated STL and
+        aborts on a wall with collapsed facets)."""
+        rc = self.proc.returncode
+        text = f"stopped with exit code {rc}"
+        sig = -rc if rc is not None and rc < 0 else rc - 128 if rc is not None and 128 < rc < 160 else None
+        try:
+            name = signal.Signals(sig).name if sig else None
+        except ValueError:
+            name = None
+        if name:
+            text += f" ({name})"
+        if any(ln.startswith("ERROR") for ln in self.tail):
+            return text + "."
+        aborted = any("MPI_ABORT" in ln for ln in self.tail)
+        text += " without an ERROR line"
+        if name or aborted:
+            text += (f": LIGGGHTS {'crashed' if name else 'called MPI_ABORT'} instead of refusing an input, as "
+                     "LIGGGHTS 3.8 does on a truncated or degenerate wall (STL) file")
+        text += f". It was running input block {path.name}"
+        if self.last_wall:
+            text += f"; the last wall it read: {self.workdir / self.last_wall} ('Reading STL file' in its output)"
+        said = []  # LIGGGHTS' own lines, up to the crash report of Open MPI or the C library
+        for ln in self.tail:
+            if _CRASH_REPORT.match(ln):
+                break
+            if ln.strip():
+                said.append(ln.strip())
+        if said:
+            text += f"; its last line before it stopped: '{said[-1]}'"
+        return text + "."
+
     def _fail(self, path: Path, what: str):
         tail = "\n".join(list(self.tail)[-25:])
         if self.log.exists():
             log_lines = self.log.read_text(errors="replace").splitlines()[-25:]
-            tail = "\n".join(log_lines) if log_lines else tail
+            # A crash leaves the log's buffer unwritten: its output (line-buffered) is then newer.
+            if log_lines and not (self.tail and self.tail[-1] not in log_lines):
+                tail = "\n".join(log_lines)
         raise EngineError("LIGGGHTS", f"the DEM run {what} Its log: {self.log}.", input_path=path,
                           log_tail=tail)
 

@@ -2,7 +2,7 @@
 
 Why: a run's standard error is that of one window of one particle bed, and the bed is a
 random draw (its packing): six beds of three_idlers_quick scattered by 1.9-5.7 x the error
-each reported (issue 21). N beds that differ only in their insertion seed measure that
+each reported. N beds that differ only in their insertion seed measure that
 scatter. For one output with values x_i and window standard errors se_i (i = 1..N):
 
     value  = mean(x_i)
@@ -17,8 +17,8 @@ coverage) and 95 %. One bed has no s: its SE is its window's (labelled so), no i
 
 Also here: the mean over beds of every number a summary holds (``combine_tree``, which
 pairs each ``*_se*`` key with its value), and the measured typical bed-to-bed scatter that a
-one-bed run quotes beside its error bars (``typical_scatter``; docs/bed_scatter.csv when a
-benchmark wrote one, else the six-bed measurement of issue 21).
+one-bed run quotes beside its error bars (``typical_scatter``; bed_scatter.csv in the docs
+folder when the coverage benchmark has written one, else the six-bed measurement below).
 """
 from __future__ import annotations
 
@@ -194,16 +194,17 @@ def _se_key(tree: dict, parts: list) -> list:
 SCATTER_CSV = Path(__file__).resolve().parents[1] / "docs" / "bed_scatter.csv"
 SCATTER_COLUMNS = ("output", "relative_sd", "beds", "scene", "source")
 # The measured relative standard deviation between beds that differ only in their insertion
-# seed (issue 21: six beds of cases/three_idlers_quick, all done). benchmarks/error_coverage.py
-# replaces it by writing docs/bed_scatter.csv with SCATTER_COLUMNS.
+# seed (six beds of cases/three_idlers_quick, all done, measured before dem.beds existed). The
+# coverage benchmark (error_coverage.py in benchmarks, to come) replaces it by writing SCATTER_CSV
+# with SCATTER_COLUMNS.
 MEASURED_SCATTER = {"Fr1a": 0.007, "Fr1b": 0.011, "Fr2a": 0.010, "Fr2b": 0.007, "Fr3a": 0.023, "Fr3b": 0.011,
                     "sag_mid_span": 0.018}
-MEASURED_SOURCE = ("issue 21, six beds of three_idlers_quick", 6, "three_idlers_quick")
+MEASURED_SOURCE = ("six beds of cases/three_idlers_quick differing only in bulk.seed", 6, "three_idlers_quick")
 
 
 def typical_scatter(path: Path = SCATTER_CSV) -> dict:
     """{output: {relative_sd, beds, scene, source}}: from ``path`` when it exists and reads,
-    else the six-bed measurement of issue 21 (the entry says which, and why)."""
+    else the six-bed measurement (the entry says which, and why)."""
     why = None
     if Path(path).is_file():
         try:

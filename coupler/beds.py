@@ -1,4 +1,4 @@
-"""Independent beds (dem.beds = N, issue 21): the case run N times, each bed with its own
+"""Independent beds (dem.beds = N): the case run N times, each bed with its own
 insertion seed, and one combined answer.
 
 Why separate runs: the coupler is one MPI singleton per process (DOLFINx), so a bed is a
@@ -10,7 +10,7 @@ a prime drawn from (seed, k) far from the others (``bed_seeds``). A failed bed i
 and the others still count; the combination (coupler/bed_report.py, the formulas in
 coupler/bed_statistics.py) needs two beds done, one is reported as a one-bed run.
 
-API for what builds on it (fidelity 'auto' choosing N, benchmarks/error_coverage.py):
+API for what builds on it (fidelity 'auto' choosing N, the coverage benchmark):
 ``run_more_beds(case, out, indices)`` runs beds by index (any index: seeds do not depend on
 N) and ``combine_beds(case, out, summary)`` combines every bed found done in RESULTS/beds/.
 """

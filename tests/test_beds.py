@@ -1,4 +1,4 @@
-"""Independent beds (dem.beds, issue 21): the combination on synthetic numbers, the seeds
+"""Independent beds (dem.beds): the combination on synthetic numbers, the seeds
 every bed and every LIGGGHTS insertion gets, the one-bed note; and one real two-bed run of
 the reduced seed conveyor whose combined summary is checked against its beds' own."""
 import json
@@ -107,6 +107,28 @@ def test_no_bed_done_fails_with_every_beds_error(tmp_path):
         write_combined(case, tmp_path, {"beds": {"requested": 2}}, found)
 
 
+def test_one_bed_done_reports_as_that_bed(tmp_path):
+    from coupler.bed_report import write_combined
+
+    bed = tmp_path / "beds" / "bed_1"
+    bed.mkdir(parents=True)
+    (bed / "bearing_loads.txt").write_text("bed 1's table\n")
+    (bed / "report.html").write_text("<html>")  # the bed's own report stays in its folder
+    s1 = {"case": "x-bed1", "status": "done", "error_bars": "this bed's window only", "warnings": ["w"],
+          "bearing_loads_middle_station_N": {"Fr2a": 401.0}, "bed_scatter": {"relative_sd": {"Fr2a": 0.01}}}
+    found = {0: {"status": "failed", "error": "the DEM run reported an error"}, 1: s1}
+    top = write_combined({"case": {"kind": "conveyor"}, "bulk": {"seed": 15485863}}, tmp_path,
+                         {"case": "x", "beds": {"requested": 3}}, found)
+    assert top["status"] == "done" and top["case"] == "x" and top["error_bars"] == "this bed's window only"
+    assert top["bearing_loads_middle_station_N"] == {"Fr2a": 401.0} and "bed_scatter" in top
+    b = top["beds"]
+    assert (b["requested"], b["combined"], b["done"]) == (3, 1, [1])
+    assert [r["status"] for r in b["failed"]] == ["failed", "not run"]
+    assert any(w.startswith("bed 0 (seed 15485863) failed: the DEM") for w in top["warnings"])
+    assert any("only bed 1 of 3 finished" in w for w in top["warnings"])
+    assert (tmp_path / "bearing_loads.txt").read_text() == "bed 1's table\n" and not (tmp_path / "report.html").exists()
+
+
 # --------------------------------------------------------------------------- seeds
 def _seeds_to_check():
     rng = random.Random(21)
@@ -166,11 +188,11 @@ def test_beds_refused_for_a_kind_not_built_for_them(tmp_path):
 def test_typical_scatter_from_the_measurement_or_the_benchmarks_file(tmp_path):
     t = bs.typical_scatter(tmp_path / "none.csv")
     assert t["Fr3a"]["relative_sd"] == 0.023 and t["sag_mid_span"]["relative_sd"] == 0.018
-    assert t["Fr1a"]["source"] == "issue 21, six beds of three_idlers_quick" and t["Fr1a"]["beds"] == 6
+    assert t["Fr1a"]["source"].startswith("six beds of cases/three_idlers_quick") and t["Fr1a"]["beds"] == 6
     f = tmp_path / "bed_scatter.csv"
-    f.write_text("output,relative_sd,beds,scene,source\nFr1a,0.012,8,three_idlers,benchmarks/error_coverage.py\n")
+    f.write_text("output,relative_sd,beds,scene,source\nFr1a,0.012,8,three_idlers,the coverage benchmark\n")
     assert bs.typical_scatter(f) == {"Fr1a": {"relative_sd": 0.012, "beds": 8, "scene": "three_idlers",
-                                              "source": "benchmarks/error_coverage.py"}}
+                                              "source": "the coverage benchmark"}}
     f.write_text("output,relative_sd\nFr1a,zero\n")  # broken: the measurement, and the reason
     t = bs.typical_scatter(f)
     assert t["Fr1a"]["relative_sd"] == 0.007 and "unreadable" in t["Fr1a"]["source"]

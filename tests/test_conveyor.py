@@ -54,12 +54,12 @@ def test_bearing_loads_and_sag_carry_standard_errors(run):
 
 
 def test_one_bed_says_its_error_bars_are_its_window_only(run):
-    """dem.beds = 1 (issue 21, item 3): every error bar is labelled as this bed's window's, and the
+    """dem.beds = 1: every error bar is labelled as this bed's window's, and the
     measured scatter between beds is quoted beside it; the seed's own scene shows Table 1."""
     out, s = run
     assert s["error_bars"] == "this bed's window only" and s["standard_errors"]["meaning"].startswith(s["error_bars"])
     rel = s["bed_scatter"]["relative_sd"]
-    assert rel["Fr3a"] == 0.023 and rel["sag_mid_span"] == 0.018  # the six-bed measurement (no docs/bed_scatter.csv yet)
+    assert rel["Fr3a"] == 0.023 and rel["sag_mid_span"] == 0.018  # the six-bed measurement (no bed_scatter.csv in docs yet)
     assert s["bed_scatter"]["typical_sd"]["Fr2a"] == pytest.approx(0.010 * s["bearing_loads_middle_station_N"]["Fr2a"])
     txt = (out / "bearing_loads.txt").read_text()
     assert "± standard error, this bed's window only" in txt and "Fr3a 2.3 %" in txt and "dem.beds = 2" in txt

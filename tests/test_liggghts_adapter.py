@@ -65,7 +65,7 @@ def test_liggghts_error_has_log_tail_and_input(tmp_path):
 def test_a_seed_equal_to_a_template_seed_gets_past_set_up(tmp_path, seed):
     """bulk.seed = 32452843 (the distribution's seed) or 15485867 (the first particle
     template's) is a valid prime and used to abort LIGGGHTS at set-up ("all the random seeds
-    ... are different"): the template and distribution seeds now step aside (issue 21, item 5).
+    ... are different"): the template and distribution seeds now step aside.
     Two size classes, so two templates and a distribution take part."""
     sc = scene()
     sc.seed = seed

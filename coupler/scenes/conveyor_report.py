@@ -166,7 +166,7 @@ ONE_BED_MEANING = (f"{ONE_BED}: 1 sigma of the last window's mean, from its forc
                    "their autocorrelation; it does not contain the scatter between particle beds (bed_scatter gives "
                    "the measured typical one; dem.beds >= 2 measures it)")
 # The seed's scene (Dratt et al. 2012, Table 1; cases/three_idlers): what Table 1 may be compared
-# with. Tolerance 1 % (0.5 deg): inside the loads' bed-to-bed scatter (0.7-2.3 %, issue 21), and
+# with. Tolerance 1 % (0.5 deg): inside the loads' bed-to-bed scatter (0.7-2.3 % over six beds), and
 # the loads scale about linearly with width, pitch, load and tension's sag.
 SEED_SCENE = (("belt.width", 0.8, "m"), ("belt.pitch", 1.0, "m"), ("belt.troughing_angle_deg", 30.0, "deg"),
               ("belt.centre_roll", 0.315, "m"), ("belt.tension", 10.0e3, "N"), ("belt.speed", 2.0, "m/s"),

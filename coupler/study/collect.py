@@ -4,7 +4,8 @@ a chart per axis (charts.py) and STUDY_DIR/study.html (page.py).
 
 Only study.toml and the runs' summaries are read: collect works after a Slurm array as
 after a local study, and on a study whose runs are not all done (those rows carry their
-status and no numbers).
+status and no numbers). A run that died unrecorded ('running', its folder's lock free) gets
+its 'crashed' written first (coupler/run_folder.py record_dead_run).
 """
 from __future__ import annotations
 

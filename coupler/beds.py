@@ -100,14 +100,19 @@ def bed_folder(out, index: int) -> Path:
     return Path(out) / BEDS_DIR / f"bed_{index}"
 
 
-def bed_case_text(case: dict, index: int, seed: int, ranks: int, out) -> str:
-    """The case of one bed: every key as the run uses it (fidelity 'fixed'), its seed, one bed."""
+def bed_case_text(case: dict, index: int, seed: int, ranks: int, out, side_by_side: bool = False) -> str:
+    """The case of one bed: every key as the run uses it (fidelity 'fixed'), its seed, one bed.
+    ``side_by_side``: other beds run at the same time, so an mpirun of several ranks must not bind
+    them (Open MPI binds 2 ranks to cores 0 and 1 in every mpirun: two beds would share them)."""
     from .case import used_case_text
 
     c = copy.deepcopy({k: v for k, v in case.items() if not k.startswith("_")})
     sec, key = SEED_KEYS[case["case"]["kind"]]
     c[sec][key] = seed
     c["dem"]["beds"], c["dem"]["ranks"] = 1, ranks
+    args = c["dem"]["launcher_args"]
+    if side_by_side and ranks > 1 and c["dem"]["launcher"] == "mpirun" and not any(a.startswith("--bind") for a in args):
+        c["dem"]["launcher_args"] = [*args, "--bind-to", "none"]
     c["case"]["name"] = f"{case['case']['name']}-bed{index}"
     c["_path"] = case["_path"]
     return (f"# Bed {index} of the multi-bed run in {Path(out)} (written by the coupler: edit {case['_path']}).\n"
@@ -115,6 +120,7 @@ def bed_case_text(case: dict, index: int, seed: int, ranks: int, out) -> str:
 
 
 _RANKS_LINE = re.compile(r"^ranks = \d+$", re.M)
+_CORE_LINES = re.compile(r"^(ranks|launcher_args) = .*$", re.M)  # what the cores decide
 
 
 def plan(case: dict, out, indices, cores: int | None = None, write: bool = True) -> list[Bed]:
@@ -123,19 +129,19 @@ def plan(case: dict, out, indices, cores: int | None = None, write: bool = True)
     indices = list(indices)
     cores = cores or available_cores()
     ranks = ranks_each(case, len(indices), cores)
-    seeds = bed_seeds(case[SEED_KEYS[case["case"]["kind"]][0]][SEED_KEYS[case["case"]["kind"]][1]],
-                      max(indices) + 1)
+    sec, key = SEED_KEYS[case["case"]["kind"]]
+    seeds = bed_seeds(case[sec][key], max(indices) + 1)
     beds = []
     for i in indices:
         where = Path(out) / BEDS_DIR / CASES_DIR / f"bed_{i}"
-        text = bed_case_text(case, i, seeds[i], ranks, out)
+        text = bed_case_text(case, i, seeds[i], ranks, out, side_by_side=min(len(indices), cores // ranks) > 1)
         path = where / "case.toml"
         try:
             old = path.read_text(encoding="utf-8")
         except OSError:
             old = None
         r = ranks
-        if old is not None and old != text and _RANKS_LINE.sub("", old) == _RANKS_LINE.sub("", text):
+        if old is not None and old != text and _CORE_LINES.sub("", old) == _CORE_LINES.sub("", text):
             text, r = old, int(_RANKS_LINE.search(old).group().split("=")[1])
         if old != text and write:
             where.mkdir(parents=True, exist_ok=True)
@@ -222,10 +228,14 @@ def run_beds(case: dict, checks: list, out, quiet: bool = False, resume: bool = 
         t0 = time.perf_counter()
         try:
             cores = available_cores()
+            r = ranks_each(case, n, cores)
+            at_once = max(1, min(n, cores // r))
+            said = (f"{n} independent beds, {at_once} at a time on {cores} core{'s' * (cores > 1)}, {r} DEM "
+                    f"rank{'s' * (r > 1)} each: about {-(-n // at_once)} x one bed's wall time; their runs in "
+                    f"{out / BEDS_DIR}")
+            summary["checks"] = [*checks, said]
             if not quiet:
-                r = ranks_each(case, n, cores)
-                print(f"{case['case']['name']}: {n} independent beds on {cores} core{'s' * (cores > 1)}, "
-                      f"{r} DEM rank{'s' * (r > 1)} each; their runs in {out / BEDS_DIR}", file=sys.stderr, flush=True)
+                print(f"{case['case']['name']}: {said}", file=sys.stderr, flush=True)
             run_more_beds(case, out, range(n), quiet=quiet, cores=cores, resume=resume)
             combine_beds(case, out, summary, range(n))
             summary["wall_time_s"] = {**(summary.get("wall_time_s") or {}), "total": time.perf_counter() - t0}

@@ -170,6 +170,34 @@ def test_ranks_per_bed():
     assert ranks_each(case, 4, 2) == 1
 
 
+def test_bed_cases_differ_only_in_seed_and_cores(tmp_path):
+    """Each bed's case.toml is the case as run (fidelity 'fixed', every key), one bed, its own seed;
+    several ranks of beds side by side are not bound to the same cores; a bed started with other
+    dem.ranks keeps its case file (so a resumed run keeps its checkpoints)."""
+    import tomllib
+
+    from coupler.beds import plan
+    from coupler.case import load_case
+
+    case = tmp_path / "case"
+    case.mkdir()
+    (case / "case.toml").write_text((QUICK / "case.toml").read_text().replace("ranks = 1", "ranks = 2\nbeds = 3"))
+    c = load_case(case)
+    beds = plan(c, tmp_path / "out", range(3), cores=6)
+    assert [b.seed for b in beds] == bed_seeds(15485863, 3) and [b.ranks for b in beds] == [2, 2, 2]
+    data = [tomllib.loads(b.text) for b in beds]
+    assert [d["bulk"]["seed"] for d in data] == [b.seed for b in beds]
+    assert all(d["dem"]["beds"] == 1 and d["case"]["fidelity"] == "fixed" for d in data)
+    assert data[0]["dem"]["launcher_args"] == ["--bind-to", "none"]
+    strip = lambda d: {**d, "bulk": {**d["bulk"], "seed": 0}, "case": {**d["case"], "name": ""}}  # noqa: E731
+    assert strip(data[0]) == strip(data[2])
+    assert (beds[1].dir / "case.toml").read_text() == beds[1].text
+    # fewer cores now: a new bed would get one rank, the written ones keep theirs
+    again = plan(c, tmp_path / "out", range(4), cores=2)
+    assert [b.ranks for b in again] == [2, 2, 2, 1] and again[0].text == beds[0].text
+    assert tomllib.loads(again[3].text)["dem"]["launcher_args"] == []  # one rank: no mpirun to unbind
+
+
 def test_beds_refused_for_a_kind_not_built_for_them(tmp_path):
     from coupler.case import load_case
 

@@ -96,7 +96,7 @@ main([{str(PLATE)!r}, "--out", {str(out)!r}, "--quiet"])
     res = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120,
                          env=dict(os.environ, PYTHONPATH=str(ROOT)))
     # PETSc (loaded with DOLFINx) catches the signal after faulthandler and calls MPI_Abort: exit 59
-    assert res.returncode in (-signal.SIGSEGV, 59), res.stderr[-2000:]
+    assert res.returncode in (-signal.SIGSEGV, -signal.SIGABRT, 59), res.stderr[-2000:]  # (its handler may abort)
     assert status(out)["status"] == "running"  # nothing could write it
     record_dead_run(out)
     s = status(out)
@@ -128,17 +128,19 @@ def test_a_run_killed_with_sigkill_is_recorded_by_the_next_call(tmp_path):
     LIGGGHTS it had started did not outlive it."""
     out = tmp_path / "results"
     env = dict(os.environ, PYTHONPATH=str(ROOT))
+    said = open(tmp_path / "run.log", "w")
     proc = subprocess.Popen([sys.executable, "-m", "coupler", str(PLATE), "--out", str(out), "--quiet"],
-                            env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                            env=env, stdout=said, stderr=subprocess.STDOUT)
     log = out / "dem" / "log.liggghts"
     t0 = time.monotonic()
     while not (log.is_file() and log.stat().st_size > 0) and proc.poll() is None and time.monotonic() - t0 < 50:
         time.sleep(0.2)
-    assert proc.poll() is None, "the run ended before its DEM started"
+    assert proc.poll() is None, "the run ended before its DEM started: " + (tmp_path / "run.log").read_text()[-2000:]
     engine = [int(p) for p in subprocess.run(["pgrep", "-P", str(proc.pid)], capture_output=True,
                                              text=True).stdout.split()]
     proc.send_signal(signal.SIGKILL)
     proc.wait()
+    said.close()
     assert status(out)["status"] == "running"
     res = subprocess.run([sys.executable, "-m", "coupler", str(PLATE), "--out", str(out), "--resume"],
                          capture_output=True, text=True, env=env, timeout=120)

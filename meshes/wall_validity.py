@@ -71,14 +71,6 @@ def check_wall(wall: FacetMesh, reference: FacetMesh, box=None, periodic=(False,
     def problem(kind, i, detail):
         return WallProblem(kind, int(i), int(wall.parent[i]), tuple(float(c) for c in v[i].mean(axis=0)), detail)
 
-    n, n0 = wall.normals(), reference.normals()
-    cos = np.einsum("ij,ij->i", np.nan_to_num(n), np.nan_to_num(n0))
-    turned = cos < math.cos(MAX_TURN)
-    if turned.any():
-        i = int(np.argmin(cos))
-        ang = math.degrees(math.acos(float(np.clip(cos[i], -1.0, 1.0))))
-        return problem("inverted", i, f"its normal turned by {ang:.0f} deg from the undeformed wall's (at most "
-                       f"{math.degrees(MAX_TURN):.0f} deg); {int(turned.sum())} such facet(s)")
     q, q0 = quality(v), quality(v0)
     e, e0 = _shortest_edge(v), _shortest_edge(v0)
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -89,6 +81,14 @@ def check_wall(wall: FacetMesh, reference: FacetMesh, box=None, periodic=(False,
         return problem("collapsed", i, f"its shortest edge is {1e3 * e[i]:.3g} mm (undeformed {1e3 * e0[i]:.3g} mm) "
                        f"and its shape quality {q[i]:.3g} (undeformed {q0[i]:.3g}): it kept {100 * keep[i]:.0f} % "
                        f"where at least {100 * MIN_KEEP:.0f} % is allowed; {int(bad.sum())} such facet(s)")
+    n, n0 = wall.normals(), reference.normals()
+    cos = np.einsum("ij,ij->i", np.nan_to_num(n), np.nan_to_num(n0))
+    turned = cos < math.cos(MAX_TURN)
+    if turned.any():
+        i = int(np.argmin(cos))
+        ang = math.degrees(math.acos(float(np.clip(cos[i], -1.0, 1.0))))
+        return problem("inverted", i, f"its normal turned by {ang:.0f} deg from the undeformed wall's (at most "
+                       f"{math.degrees(MAX_TURN):.0f} deg); {int(turned.sum())} such facet(s)")
     if box is not None:
         box = np.asarray(box, dtype=float).reshape(3, 2)
         out = np.any((v < box[:, 0]) | (v > box[:, 1]), axis=(1, 2))

@@ -33,9 +33,8 @@ def test_quality_is_one_for_equilateral_and_zero_for_degenerate():
 
 @pytest.mark.parametrize("share", [1.0, 0.45])
 def test_a_node_moved_onto_its_neighbour_is_refused_before_the_engine_reads_the_wall(share):
-    # share 1: one node onto the other (the element folds: its normals cancel); 0.45: both
-    # towards each other, 10 % of the edge left, the mid-side node still between them (the
-    # element holds, its facets collapse below MIN_KEEP of their undeformed shape)
+    # share 1: one node onto the other (the element folds); 0.45: both towards each other,
+    # 10 % of the edge left (the element holds, its facets collapse below MIN_KEEP)
     bm, p = _problem()
     n = bm.mesh.nodes
     p.wall(None, "the undeformed belt")
@@ -54,7 +53,7 @@ def test_a_node_moved_onto_its_neighbour_is_refused_before_the_engine_reads_the_
     msg = str(e.value)
     # the clear error names the swap, the problem, the facet and where it is, and what to change
     assert "iteration 2, swap 7" in msg and "collapsed" in msg and "x = " in msg
-    assert ("mesh node" if share == 1.0 else "facet") in msg
+    assert "facet" in msg
     assert "belt.element_size" in msg and "dem.max_jump" in msg
 
 
@@ -94,9 +93,8 @@ def test_the_seam_is_closed_where_the_fe_ends_disagree():
     z_lo = np.unique(np.round(fac.vertices[..., 2][lo], 12))
     z_hi = np.unique(np.round(fac.vertices[..., 2][hi], 12))
     assert np.allclose(np.sort(z_lo), np.sort(z_hi), atol=1e-12)
-    # 1.5 mm apart, and the offset's normal tilted by the last element's slope 0.015 there:
-    # offset x slope^2 = 1.35 um more at most
-    assert p.seam_closed_m == pytest.approx(0.0015, abs=0.006 * 0.015 ** 2)
+    # 1.5 mm apart (the offset stays along the undeformed normal: nothing more)
+    assert p.seam_closed_m == pytest.approx(0.0015, rel=1e-9)
 
 
 def test_a_linear_range_deflection_passes():
@@ -109,3 +107,18 @@ def test_a_linear_range_deflection_passes():
     fac = p.wall(u, "iteration 1, swap 1")
     keep = quality(fac.vertices) / quality(p.wall(None, "undeformed").vertices)
     assert keep.min() > MIN_KEEP
+
+
+def test_the_offset_stays_along_the_undeformed_normal_at_a_narrow_concave_fold():
+    # corpus case c02: a 13 mm belt (offset 6.5 mm) over a 10 mm roll gap meshed by 5 mm
+    # elements; a uniform 3 mm drop of the whole trough must move the wall by 3 mm, not squeeze
+    # the facets at the fold (re-offsetting along the deformed normals did, to 46 % of their shape)
+    bm = belt_mesh(1.2, 1.5, 2, 38.9, 0.465, h=0.075, layer=0.02, cell_type="quad9")
+    box = np.array([[0.0, 3.0], [-0.8, 0.8], [-0.2, 0.6]])
+    scene = DemScene(box, DemMaterial(0.029, 4800.0, 1e7, 0.25, 0.4, 0.6, 0.0), 1e-5, periodic=(True, False, False))
+    p = ShellWallProblem({"transfer": {"split": "coarse", "method": "paper"}}, bm.mesh, scene, None, offset=0.0065)
+    ref = p.wall(None, "undeformed")
+    u = np.zeros_like(bm.mesh.nodes)
+    u[:, 2] = -0.003
+    fac = p.wall(u, "iteration 1, swap 1")
+    assert np.allclose(fac.vertices - ref.vertices, [0.0, 0.0, -0.003], atol=1e-15)

@@ -3,13 +3,14 @@ case, and a shell-wall problem (carrying surface of a displaced shell mesh as th
 wall, facet forces to nodal forces by the chosen transfer method)."""
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from adapters import registry
 from meshes.facets import FacetError, facets_from_mesh, validate_facets
-from meshes.wall_validity import WallProblem, check_wall, close_seam, seam_pairs
+from meshes.wall_validity import check_wall, close_seam, seam_pairs
 
 from .. import transfer
 from ..coupling.fixed_point import LoopSettings
@@ -41,10 +42,7 @@ def wall_refusal(bad, label, u, mesh) -> str:
     """One paragraph: which swap, which facet, where, and what to change."""
     x, y, z = bad.where
     umax = float(np.abs(u).max()) if u is not None else 0.0
-    if bad.facet >= 0:
-        facet = f"facet {bad.facet} (element {bad.parent})"
-    else:  # -2 - n: belt-mesh node n, where an element folded onto itself
-        facet = "the seam" if bad.kind == "seam" else (f"mesh node {-2 - bad.facet}" if bad.facet <= -2 else "the wall")
+    facet = f"facet {bad.facet} (element {bad.parent})" if bad.facet >= 0 else "the seam"
     return (f"the DEM wall for {label} is not valid ({bad.kind}): {facet} at x = {x:.4f} m, y = {y:.4f} m, "
             f"z = {z:.4f} m — {bad.detail}. The largest displacement of this wall is {1e3 * umax:.3g} mm. The "
             "run stops before the DEM engine reads it (LIGGGHTS 3.8 aborts on such a wall without a message); "
@@ -123,36 +121,43 @@ class ShellWallProblem:
         self.offset, self.hint = offset, hint
         self._observe, self._guard = observe, guard
         self._reference = None  # the undeformed wall: every displaced wall is judged against it
+        self._mid = None  # the undeformed mid-surface's facets (the offset's base)
         self._seam = []  # vertex pairs that are one point of the periodic seam
         self.seam_closed_m = 0.0  # the largest gap between the FE belt's two ends that a wall closed
 
     def wall(self, u, label: str):
         """The DEM wall of displacement ``u`` (None: undeformed), refused before the DEM
-        engine reads it when it is not a wall the engine reads unaltered."""
+        engine reads it when it is not a wall the engine reads unaltered.
+
+        The displaced wall is the undeformed carrying surface moved with the mid-surface:
+        each vertex by the displacement of its mid-surface point, the offset (thickness/2)
+        kept along the undeformed normal. Turning the offset with the shell's rotation theta
+        would move the surface by (h/2) theta along itself and (h/2) theta^2 / 2 across it,
+        which the particles cannot see — but at a concave fold narrower than the offset (the
+        roll gap: 5 mm elements under a 6.5 mm offset) re-offsetting along deformed normals
+        squeezed facets to half their shape (corpus case c02, a 13 mm steel-cord belt)."""
         tr, scene = self.case["transfer"], self.scene
         if self._reference is None:
             ref = facets_from_mesh(self.mesh, split=tr["split"], offset=self.offset)
+            self._mid = facets_from_mesh(self.mesh, split=tr["split"])
             # the undeformed nodes' own coordinates along a periodic axis (the offset's normal
             # has round-off there: 1e-17 m outside the box is outside)
-            self._reference = keep_in_period(ref, facets_from_mesh(self.mesh, split=tr["split"]), scene)
+            self._reference = keep_in_period(ref, self._mid, scene)
             validate(self._reference, scene.box, f"{self.hint}the undeformed wall")
             self._seam = seam_pairs(self._reference, scene.box, scene.periodic)
         if u is None:
             return self._reference
-        try:
-            fac = facets_from_mesh(self.mesh.displaced(self.wall_displacement(u)), split=tr["split"],
-                                   offset=self.offset, reference=self.mesh)
-        except FacetError as exc:  # an element folded so far that its normals cancel
-            n = getattr(exc, "node", None)
-            at = self.mesh.nodes[n] if n is not None else np.full(3, np.nan)
-            raise MeshError(wall_refusal(WallProblem("collapsed", -1 if n is None else -2 - n, -1, tuple(at), str(exc)),
-                                         f"{self.hint}{label}", u, self.mesh)) from None
+        moved = facets_from_mesh(self.mesh.displaced(self.wall_displacement(u)), split=tr["split"],
+                                 reference=self.mesh)
+        fac = replace(self._reference, vertices=self._reference.vertices + (moved.vertices - self._mid.vertices))
         fac = keep_in_period(fac, self._reference, scene)
         self.seam_closed_m = max(self.seam_closed_m, close_seam(fac, self._seam))
-        validate(fac, scene.box, f"{self.hint}{label}")
+        # judged against the undeformed wall first (its message says where and what to change),
+        # then by the engine's own rules (duplicates, its node precision)
         bad = check_wall(fac, self._reference, scene.box, scene.periodic, scene.material.radius)
         if bad is not None:
             raise MeshError(wall_refusal(bad, f"{self.hint}{label}", u, self.mesh))
+        validate(fac, scene.box, f"{self.hint}{label}")
         return fac
 
     def wall_displacement(self, u):

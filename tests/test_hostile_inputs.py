@@ -143,6 +143,9 @@ SLIPPED = [
     ("conveyor", {"belt.roll_gap": 0.09, "belt.width": 0.45}, "'belt.roll_gap'",
      "less than (belt.width - belt.centre_roll) / 2 = 0.0675 m"),
     ("conveyor", {"belt.centre_roll": 0.9}, "'belt.centre_roll'", "less than the belt width 0.8 m"),
+    # too long a centre roll with the usual gap: the roll is named
+    ("conveyor", {"belt.centre_roll": 0.79}, "'belt.centre_roll'", "minus the two roll gaps (0.78 m)"),
+    ("test_rig", {"rig.centre_roll": 0.795}, "'rig.centre_roll'", "minus the roll gap (0.79 m)"),
     ("test_rig", {"rig.roll_gap": 0.09, "belt.width": 0.4}, "'rig.roll_gap'", "less than belt.width - rig.centre_roll"),
 ]
 

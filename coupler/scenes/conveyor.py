@@ -340,9 +340,13 @@ def check_inputs(path, c):
     belt_section.check(path, c["belt_section"], b)
     if b["thickness"] is None:  # a construction gives it
         b["thickness"] = belt_section.section_from_case(c["belt_section"], b, path).thickness
-    if b["centre_roll"] >= b["width"]:
-        raise CaseError(path, "belt.centre_roll", b["centre_roll"], f"less than the belt width {b['width']:g} m")
-    if b["centre_roll"] + 2 * b["roll_gap"] >= b["width"]:  # the gap is the culprit: name it
+    # The wing rolls must meet the belt. The centre roll is named if it is too long even with a typical
+    # gap (the default), the gap if it is the wider one's fault.
+    gap = min(b["roll_gap"], BELT.keys["roll_gap"].default)
+    if b["centre_roll"] + 2 * gap >= b["width"]:
+        raise CaseError(path, "belt.centre_roll", b["centre_roll"], f"less than the belt width {b['width']:g} m "
+                        f"minus the two roll gaps ({b['width'] - 2 * b['roll_gap']:g} m)")
+    if b["centre_roll"] + 2 * b["roll_gap"] >= b["width"]:
         raise CaseError(path, "belt.roll_gap", b["roll_gap"], f"less than (belt.width - belt.centre_roll) / 2 = "
                         f"{(b['width'] - b['centre_roll']) / 2:g} m, so that the wing rolls meet the belt")
     if b["element_size"] is not AUTO and b["idler_layer"] is not AUTO:

@@ -254,9 +254,11 @@ def check(path, c):
     if 2 * r["frame_layer"] >= r["length"]:
         raise CaseError(path, "rig.frame_layer", r["frame_layer"], f"less than half the length ({r['length'] / 2:g} m)")
     check_layer(path, "rig.frame_layer", r["frame_layer"], "rig.element_size", r["element_size"])
-    if r["centre_roll"] >= b["width"]:
-        raise CaseError(path, "rig.centre_roll", r["centre_roll"], f"less than the belt width {b['width']:g} m")
-    if centre_flat(r) >= b["width"]:  # the gap is the culprit: name it
+    # named as the conveyor's (coupler/scenes/conveyor.py check_inputs): the roll unless the wider gap is at fault
+    if r["centre_roll"] + min(r["roll_gap"], RIG.keys["roll_gap"].default) >= b["width"]:
+        raise CaseError(path, "rig.centre_roll", r["centre_roll"], f"less than the belt width {b['width']:g} m "
+                        f"minus the roll gap ({b['width'] - r['roll_gap']:g} m)")
+    if centre_flat(r) >= b["width"]:
         raise CaseError(path, "rig.roll_gap", r["roll_gap"], f"less than belt.width - rig.centre_roll = "
                         f"{b['width'] - r['centre_roll']:g} m")
     for x in r["profile_stations"]:

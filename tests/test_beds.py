@@ -240,6 +240,16 @@ def test_table1_only_for_the_seed_geometry():
                                             "belt.troughing_angle_deg = 35 (the seed's: 30 deg)"]
     t = analytic.baseline_table({})
     assert "Table 1" in analytic.format_baseline_table(t, analytic.SEED_TABLE1["fem_dem"])
+    # the report's table: Table 1's columns and the one line saying why they are gone
+    from coupler.report_html import bearing_table
+
+    s = {"bearing_loads_middle_station_N": analytic.SEED_TABLE1["fem_dem"], "baselines": {
+        "seed_table1_N": analytic.SEED_TABLE1, "seed_table1_applies": False,
+        "seed_table1_note": "the seed's Table 1 (Dratt et al. 2012) is left out: it is the seed's scene, not this one"}}
+    table = bearing_table(s)
+    assert not any("Table 1" in c for c in table["columns"]) and "not this one" in table["note"]
+    s["baselines"]["seed_table1_applies"] = True
+    assert sum("Table 1" in c for c in bearing_table(s)["columns"]) == 2
     assert "Table 1" not in analytic.format_baseline_table(t, analytic.SEED_TABLE1["fem_dem"], seed_columns=False)
 
 

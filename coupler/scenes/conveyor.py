@@ -223,6 +223,9 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False, resume: dict 
         close_dem(dem, timers)
         dem_timing.record(dem, summary, prog)  # LIGGGHTS' own breakdown per phase, also of a stopped run
     record_loop(summary, res, cp["mode"])
+    # the FE belt's two ends are one idler of the periodic DEM cell: how far apart they were
+    # where the walls closed the seam (coupler/scenes/common.py keep_in_period, close_seam)
+    summary["dem"]["wall_seam_closed_m"] = problem.seam_closed_m
     # Error bars: every force sample of the last window through the same chain as the mean.
     centre = np.flatnonzero(np.abs(mesh.nodes[:, 1]) < 1e-9)
 
@@ -317,7 +320,7 @@ CONVEYOR_DEM = Section(DEM.doc, {
     "accelerate_time": Key(float, "time with the belt moving before the first window", unit="s", gt=0.0,
                            max=MAX_SIM_TIME, auto=True),
 })
-CONVEYOR_COUPLING = Section(COUPLING.doc, {k: replace(v, auto=k in ("mode", "startup"))
+CONVEYOR_COUPLING = Section(COUPLING.doc, {k: replace(v, auto=k in ("mode", "startup", "max_iterations"))
                                            for k, v in COUPLING.keys.items()})
 
 

@@ -59,6 +59,9 @@ ELEMENTS_PER_SPAN, ELEMENTS_ACROSS = 20, 16
 # wrong on the safe side costs little: with the coupled start-up the two-way runs cost what
 # startup_cost() reads from the same benchmark's rows.
 ONE_WAY_SAG_PER_RADIUS = 0.3
+# Two-way iterations auto allows: the four geometries needed 1-4 (docs/fidelity_geometries.csv),
+# the loop stops at the first that is steady within its noise.
+MAX_ITERATIONS = 6
 # The rows of benchmarks/fidelity_geometries.py: auto, and auto's settings run one-way, per geometry.
 GEOMETRY_ROWS = Path(__file__).resolve().parents[2] / "docs" / "fidelity_geometries.csv"
 
@@ -222,8 +225,16 @@ def choose(path, case, ch, build_model) -> None:
         ch.set("coupling.startup", "coupled",
                f"couple while the belt starts (time spent anyway): {startup_cost_text()}; its loads agreed with the "
                "rigid start-up's within the run-to-run scatter (benchmarks/two_way_cost.py)")
+        got = startup_cost()
+        most = max((it for _, it in got.values()), default=None) if got else None
+        ch.set("coupling.max_iterations", MAX_ITERATIONS,
+               f"room for the iterations the noise drives: {most if most else 'up to 4'} at most over the "
+               f"benchmark's geometries (docs/{GEOMETRY_ROWS.name}); the loop ends as soon as shape and load are "
+               "steady within their noise, so a run rarely uses them (the default 2 stopped a fabric belt one "
+               "iteration short, 7.5 % against its bound 6.6 %)")
     else:
         ch.set("coupling.startup", "rigid", "one-way: the wall stays as built")
+        ch.set("coupling.max_iterations", 1, "one-way: one window on the rigid wall")
 
 
 def _relax_time(ch, d, max_jump, m) -> None:

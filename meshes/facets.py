@@ -125,7 +125,15 @@ def facets_from_mesh(mesh: ShellMesh, split: str = "coarse", offset: float = 0.0
             X0 = X if reference is None else reference.nodes[cells]
             d02 = np.linalg.norm(X0[:, 2] - X0[:, 0], axis=1)
             d13 = np.linalg.norm(X0[:, 3] - X0[:, 1], axis=1)
-            tables = np.where((d02 <= d13)[:, None, None], np.array(_SPLITS[("quad", "coarse02")]),
+            # A tie (the rectangles of a transfinite mesh) went by round-off: mirrored elements
+            # got unrelated diagonals. Broken by the diagonal's direction instead, mirrored about
+            # y = 0 (the belt's centre line), so a symmetric belt gets a symmetric wall.
+            tie = np.abs(d02 - d13) <= 1e-9 * np.maximum(d02, d13)
+            g = X0[:, 2] - X0[:, 0]
+            side = np.sign(X0[:, :4, 1].mean(axis=1))
+            rising = g[:, 0] * g[:, 1] * np.where(side == 0, 1.0, side) > 0
+            use02 = np.where(tie, rising, d02 < d13)
+            tables = np.where(use02[:, None, None], np.array(_SPLITS[("quad", "coarse02")]),
                               np.array(_SPLITS[("quad", "coarse13")]))
         nf = tables.shape[1]
         ref = refp[tables]  # (m, nf, 3, 2)

@@ -162,8 +162,11 @@ def run(steps: int, thermo_every: int) -> list[str]:
 
 
 def sample(pattern: str, every: int, steps: int) -> list[str]:
-    """Dump per-triangle forces every `every` steps during a run of `steps` steps."""
+    """Dump per-triangle forces every `every` steps during a run of `steps` steps. Binary: the
+    ASCII dump (11 digits) cost 7 % of a window's loop time on the quick conveyor, binary 1.4 %
+    (benchmarks/dem_throughput.py); the values are the same doubles, unrounded."""
     return [f"dump fdump all mesh/vtk {every} {pattern} id area f belt",
+            "dump_modify fdump binary yes",
             *run(steps, steps // 20),
             "undump fdump"]
 

@@ -451,17 +451,31 @@ def print_case(cr: dict):
           f"{cr['revisions']['after']}, each as committed):")
     for key, fmt in (("wall_s", "{:.0f} s"), ("dem_loop_s", "{:.1f} s"), ("psteps_per_s_rank", "{:.3g}"),
                      ("iterations", "{}"), ("sim_time_s", "{:.3f} s")):
-        print(f"  {key:22s} before " + ", ".join(fmt.format(r[key]) for r in b)
+        print(f"  {key:28s} before " + ", ".join(fmt.format(r[key]) for r in b)
               + "   after " + ", ".join(fmt.format(r[key]) for r in a))
     for part in ("other", "output", "pair"):
-        print(f"  {part + ' share %':22s} before " + ", ".join(f"{r['share_pct'][part]:.1f}" for r in b)
+        print(f"  {part + ' share %':28s} before " + ", ".join(f"{r['share_pct'][part]:.1f}" for r in b)
               + "   after " + ", ".join(f"{r['share_pct'][part]:.1f}" for r in a))
-    print("  answer (middle station, last iteration): before -> after, relative difference")
-    for k in b[0]["bearing_loads_middle_N"]:
-        x, y = b[0]["bearing_loads_middle_N"][k], a[0]["bearing_loads_middle_N"][k]
-        print(f"    {k:10s} {x:10.3f} N -> {y:10.3f} N  {100 * (y - x) / abs(x) if x else 0.0:+.4f} %")
+    for ph in b[0]["phases"]:
+        if ph == "snapshots":
+            continue
+        cells = [", ".join(f"{r['phases'][ph]['loop_s']:.2f} ({r['phases'][ph]['other_pct']:.1f})" for r in runs)
+                 for runs in (b, a)]
+        print(f"  {ph + ' loop s (other %)':28s} before {cells[0]}   after {cells[1]}")
+    print("  answer (middle station, last iteration, first run of each): before -> after")
+    loads_b, loads_a = b[0]["bearing_loads_middle_N"], a[0]["bearing_loads_middle_N"]
+    scale = max(abs(v) for v in loads_b.values())
+    for k, x in loads_b.items():
+        y = loads_a[k]
+        rel = f"{100 * (y - x) / abs(x):+.4f} %" if abs(x) > 1e-6 * scale else "(zero load)"
+        print(f"    {k:10s} {x:10.3f} N -> {y:10.3f} N  {rel}")
     x, y = b[0]["sag_mid_m"], a[0]["sag_mid_m"]
     print(f"    {'sag':10s} {1e3 * x:10.4f} mm -> {1e3 * y:10.4f} mm {100 * (y - x) / abs(x):+.4f} %")
+    for lab, runs in (("before", b), ("after", a)):
+        if len(runs) > 1:  # a serial run repeats itself exactly: the difference above is the change's
+            d = max(abs(r["bearing_loads_middle_N"][k] - runs[0]["bearing_loads_middle_N"][k]) / scale
+                    for r in runs[1:] for k in loads_b)
+            print(f"  repeats of {lab} differ by at most {100 * d:.2g} % of the largest load")
 
 
 def main(argv=None):

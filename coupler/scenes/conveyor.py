@@ -102,8 +102,11 @@ def supports(case, bm) -> list:
         else:
             # 'fixed': the roll also holds the belt along its axis (y, z both restrained).
             sup.append(Support(roll.nodes, (1, 2), rotations=rot))
-    # One axial restraint: the tension is a dead traction (take-up), not a displacement.
-    sup.append(Support(bm.roll(bm.n_spans // 2, 2).nodes[:1], (0,)))
+    # The axial restraint: the middle station is a mirror plane of the symmetric cell (u_x = 0 on
+    # its line); the tension stays a dead traction (take-up). One node there (the centre roll's
+    # first, off the centre line) let the start-up's drag turn the belt about z: +-12 mm across
+    # at the cell's ends on a fabric belt, which the walls then took (corpus case c09).
+    sup.append(Support(bm.station_nodes(bm.n_spans // 2), (0,)))
     return sup
 
 

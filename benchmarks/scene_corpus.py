@@ -1,6 +1,7 @@
 """Any reasonable conveyor runs (issue 23): a corpus of physics-only conveyor scenes, each
 `check`ed and run with case.fidelity = 'auto' as a new user would, at a particle count the
-corpus caps (bulk.radius pinned larger than auto's where the cap binds).
+corpus caps (bulk.radius pinned larger than auto's where the cap binds), one bed each
+(dem.beds = 1: the scenes are on trial, not their statistics).
 
 The corpus spans what a designer meets: belt width 0.5-2.0 m (DIN 22107's centre roll for
 each width), troughing 20-45 deg, pitch 0.8-2.0 m, tension 5-80 kN (raised in three cases of four to a designer's 1.5 % sag), speed 0-6 m/s, steel-cord
@@ -122,7 +123,9 @@ def corpus(n: int = N_CASES, seed: int = SEED) -> list[dict]:
             "", "[belt_section]", *belt_lines,
             "", "[bulk]", f"radius = {r:.4f}", f"density = {rho}", f"bulk_density = {rho_b}", f"cross_section = {A:.5f}",
             "youngs_modulus = 1.0e7", "poisson_ratio = 0.25", f"restitution = {e}", f"friction = {mu}",
-            f"belt_friction = {mu}", f"rolling_friction = {mur}", f"fill_width = {0.5 * B:.3f}", ""])
+            f"belt_friction = {mu}", f"rolling_friction = {mur}", f"fill_width = {0.5 * B:.3f}",
+            # one bed: the corpus tries the scenes, not their statistics (auto would run 2-8)
+            "", "[dem]", "beds = 1", ""])
         out.append({"name": name, "text": text, "B_m": B, "angle_deg": round(lam, 1), "pitch_m": round(a, 3),
                     "tension_kN": round(T / 1e3, 1), "speed_m_s": round(v, 2), "belt": belt_name, "bulk": bulk,
                     "fill_of_din": round(fill, 2), "radius_m": round(r, 4), "radius_pinned": r > r_auto + 1e-12})

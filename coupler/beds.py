@@ -110,6 +110,7 @@ def bed_case_text(case: dict, index: int, seed: int, ranks: int, out, side_by_si
     sec, key = SEED_KEYS[case["case"]["kind"]]
     c[sec][key] = seed
     c["dem"]["beds"], c["dem"]["ranks"] = 1, ranks
+    c["dem"]["max_beds"] = None  # a bed is one run: the growing is the multi-bed run's
     args = c["dem"]["launcher_args"]
     if side_by_side and ranks > 1 and c["dem"]["launcher"] == "mpirun" and not any(a.startswith("--bind") for a in args):
         c["dem"]["launcher_args"] = [*args, "--bind-to", "none"]
@@ -238,6 +239,8 @@ def run_beds(case: dict, checks: list, out, quiet: bool = False, resume: bool = 
                 print(f"{case['case']['name']}: {said}", file=sys.stderr, flush=True)
             run_more_beds(case, out, range(n), quiet=quiet, cores=cores, resume=resume)
             combine_beds(case, out, summary, range(n))
+            if case["dem"].get("max_beds"):
+                n = _grow(case, out, summary, n, at_once, cores, quiet, t0)
             summary["wall_time_s"] = {**(summary.get("wall_time_s") or {}), "total": time.perf_counter() - t0}
             write_summary(out, summary)
         except KeyboardInterrupt as exc:
@@ -258,6 +261,65 @@ def run_beds(case: dict, checks: list, out, quiet: bool = False, resume: bool = 
         finally:
             run_report.finish(out, summary, quiet=quiet)
     return summary
+
+
+# The scene outputs a growing run must know to dem.target_error (the bearing loads' radial
+# components, the sag, the flexure resistance; the axial loads are zero by construction).
+GROWN = re.compile(r"^(bearing_loads_middle_station_N\.Fr\w+|metrics\.sag_mid_span_m|flexure_resistance\.resistance_N)$")
+
+
+STOPPED = {"max_beds": "dem.max_beds", "max_wall_hours": "case.max_wall_hours"}
+
+
+def worst_relative_error(summary: dict) -> tuple[str | None, float]:
+    """(output, its combined standard error / |mean|) of the output known worst, over GROWN."""
+    worst = (None, 0.0)
+    for path, o in (summary.get("beds") or {}).get("outputs", {}).items():
+        mean, se = o.get("mean"), o.get("se")
+        if not GROWN.match(path) or mean in (None, 0) or se is None:
+            continue
+        if abs(se / mean) > worst[1]:
+            worst = (path, abs(se / mean))
+    return worst
+
+
+def _grow(case, out, summary, n, at_once, cores, quiet, t0) -> int:
+    """Add rounds of beds (``at_once`` a round) while an output misses dem.target_error, up to
+    dem.max_beds and case.max_wall_hours; each round and why the growing stopped go into
+    summary['beds']['rounds'] / ['grown_by']. Returns the number of beds run."""
+    from .results import write_summary
+
+    target, most = case["dem"]["target_error"], case["dem"]["max_beds"]
+    budget = 3600.0 * case["case"]["max_wall_hours"]
+    rounds = [{"beds": n, "worst": worst_relative_error(summary), "wall_s": time.perf_counter() - t0}]
+    why = None
+    while why is None:
+        name, rel = rounds[-1]["worst"]
+        per_round = rounds[-1]["wall_s"] / len(rounds)
+        if target is None or rel <= target:
+            why = "target_error"
+        elif n >= most:
+            why = "max_beds"
+        elif time.perf_counter() - t0 + per_round > budget:
+            why = "max_wall_hours"
+        else:
+            more = list(range(n, min(most, n + at_once)))
+            if not quiet:
+                print(f"{case['case']['name']}: {name} known to {100 * rel:.2f} % with {n} beds (target "
+                      f"{100 * target:g} %): {len(more)} more", file=sys.stderr, flush=True)
+            run_more_beds(case, out, more, quiet=quiet, cores=cores)
+            n = more[-1] + 1
+            combine_beds(case, out, summary, range(n))
+            rounds.append({"beds": n, "worst": worst_relative_error(summary), "wall_s": time.perf_counter() - t0})
+            write_summary(out, summary)
+    summary["beds"]["rounds"] = [{"beds": r["beds"], "worst_output": r["worst"][0],
+                                  "worst_relative_error": r["worst"][1], "wall_s": r["wall_s"]} for r in rounds]
+    summary["beds"]["grown_by"] = why
+    if why != "target_error" and not quiet:
+        name, rel = rounds[-1]["worst"]
+        print(f"NOTE: {name} is known to {100 * rel:.2f} % with {n} beds, short of dem.target_error "
+              f"({100 * target:g} %): the run stopped growing at {STOPPED[why]}", file=sys.stderr, flush=True)
+    return n
 
 
 def _refuse_to_discard(case: dict, out: Path) -> None:

@@ -65,6 +65,10 @@ DEM = Section("DEM run control.", {
                 "machine's cores; every output is the mean over the beds, its standard error contains the "
                 "scatter between them (Student t intervals). 1 = one bed: its error bars are its window's only",
                 default=1, min=1, max=64),
+    "max_beds": Key(int, "grow the run past dem.beds, a round of beds at a time (as many as run at once), until "
+                    "every scene output's combined standard error meets dem.target_error or the beds reach this "
+                    "number or case.max_wall_hours would be passed; none = exactly dem.beds", default=None, min=2,
+                    max=64),
     "executable": Key(str, "LIGGGHTS binary (name on PATH or path)", default="liggghts"),
     "launcher": Key(str, "how LIGGGHTS starts on dem.ranks > 1: 'mpirun' (Open MPI, this machine or a "
                     "hostfile) or 'srun' (inside a Slurm allocation, across its nodes)", default="mpirun",

@@ -309,3 +309,36 @@ def test_two_beds_combine_into_the_top_level_results(tmp_path):
     from coupler.study.collect import metrics
 
     assert metrics(top)["Fr2a [N]"] == top["bearing_loads_middle_station_N"]["Fr2a"]
+
+
+def test_a_growing_run_adds_rounds_until_the_target_or_its_limits(monkeypatch, tmp_path):
+    # fidelity 'auto' (dem.max_beds): rounds of beds run until every scene output's combined
+    # standard error meets dem.target_error; fake beds whose scatter shrinks as 1/sqrt(N)
+    import coupler.beds as beds
+
+    ran = []
+    monkeypatch.setattr(beds, "run_more_beds", lambda case, out, idx, **kw: ran.append(list(idx)))
+
+    def combine(case, out, summary, indices):
+        n = len(list(indices))
+        summary["beds"] = {"outputs": {
+            "bearing_loads_middle_station_N.Fr1a": {"mean": 60.0, "se": 60.0 * 0.03 / (n / 2) ** 0.5},
+            "bearing_loads_middle_station_N.Fa1": {"mean": 1e-12, "se": 1.0},  # axial: not judged
+            "metrics.sag_mid_span_m": {"mean": 0.0125, "se": 0.0125 * 0.01}}}
+        return summary
+
+    monkeypatch.setattr(beds, "combine_beds", combine)
+    case = {"case": {"name": "c", "max_wall_hours": 1.0}, "dem": {"target_error": 0.02, "max_beds": 8}}
+    summary = {}
+    combine(case, tmp_path, summary, range(2))
+    n = beds._grow(case, tmp_path, summary, 2, 2, 2, True, beds.time.perf_counter())
+    # 3 % at 2 beds, 2.12 % at 4, 1.73 % at 6: stops at 6 on the target
+    assert n == 6 and ran == [[2, 3], [4, 5]] and summary["beds"]["grown_by"] == "target_error"
+    assert [r["beds"] for r in summary["beds"]["rounds"]] == [2, 4, 6]
+    assert summary["beds"]["rounds"][0]["worst_output"] == "bearing_loads_middle_station_N.Fr1a"
+    # the same beds with a stricter target stop at dem.max_beds, and say so
+    ran.clear()
+    case["dem"]["target_error"] = 0.001
+    combine(case, tmp_path, summary, range(2))
+    assert beds._grow(case, tmp_path, summary, 2, 2, 2, True, beds.time.perf_counter()) == 8
+    assert summary["beds"]["grown_by"] == "max_beds" and ran == [[2, 3], [4, 5], [6, 7]]

@@ -316,7 +316,8 @@ BULK = Section("The bulk material: monodisperse spheres filling the load cross-s
 })
 
 # The keys case.fidelity = 'auto' chooses (conveyor_fidelity.py) when the case leaves them out.
-AUTO_DEM = ("timestep", "settle_time", "average_time", "sample_interval", "target_error", "max_average_time",
+AUTO_DEM = ("timestep", "settle_time", "average_time", "sample_interval", "target_error", "max_average_time", "beds",
+            "max_beds",
             "max_jump", "relax_time")
 CONVEYOR_DEM = Section(DEM.doc, {
     **{k: replace(v, auto=True) if k in AUTO_DEM else v for k, v in DEM.keys.items()},

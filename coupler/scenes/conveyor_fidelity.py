@@ -31,6 +31,7 @@ from adapters.interfaces import RAYLEIGH_LIMIT, rayleigh_time
 from meshes.facets import facets_from_mesh
 
 from .. import belt_section, swap_limits, transfer, trough_beam
+from ..schema import AUTO
 from ..sections import DEM
 from ..errors import CaseError
 from .conveyor_report import mid_sag
@@ -59,6 +60,9 @@ ELEMENTS_PER_SPAN, ELEMENTS_ACROSS = 20, 16
 # wrong on the safe side costs little: with the coupled start-up the two-way runs cost what
 # startup_cost() reads from the same benchmark's rows.
 ONE_WAY_SAG_PER_RADIUS = 0.3
+# Beds auto starts with and grows to (coupler/beds.py): at 8 beds the 68 % interval's Student t
+# factor is 1.08 (1.84 at 2 beds), the 95 % one 2.36 (12.7 at 2).
+START_BEDS, MAX_BEDS = 2, 8
 # Two-way iterations auto allows: the four geometries needed 1-4 (docs/fidelity_geometries.csv),
 # the loop stops at the first that is steady within its noise.
 MAX_ITERATIONS = 6
@@ -188,6 +192,18 @@ def choose(path, case, ch, build_model) -> None:
            f"windows end once every bearing load and the sag are known to {100 * TARGET_ERROR:g} % (1 sigma): "
            "the DEM's run-to-run scatter between beds")
     ch.set("dem.max_average_time", round(3 * d["average_time"], 3), "at most three windows' length")
+    # Independent beds: a window's error bar misses which packing the bed is (the scatter between
+    # beds was 2-6 times the window's own error, six beds of three_idlers_quick); two beds are the
+    # fewest whose scatter can be measured, more follow until every output meets the target.
+    grow = d["beds"] is AUTO
+    ch.set("dem.beds", START_BEDS,
+           f"{START_BEDS} independent beds to start: the scatter between beds (which packing a bed is) is in no "
+           "window's error bar, two beds are the fewest that measure it (Student t with N - 1 degrees of freedom)")
+    ch.set("dem.max_beds", MAX_BEDS if grow else None,
+           "exactly dem.beds: the case gives their number" if not grow else
+           f"more beds, a round at a time, until every bearing load, the sag and the flexure resistance are known "
+           f"to dem.target_error ({100 * d['target_error']:g} %, 1 sigma, between-bed scatter included), at most "
+           f"{MAX_BEDS} beds or case.max_wall_hours")
 
     h = ch.set("belt.element_size", round(min(b["pitch"] / ELEMENTS_PER_SPAN, b["width"] / ELEMENTS_ACROSS), 4),
                f"{ELEMENTS_PER_SPAN} elements per span and {ELEMENTS_ACROSS} across: sag and roll loads within "

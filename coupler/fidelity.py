@@ -21,6 +21,7 @@ class Choice:
     reason: str
     pinned: bool = False  # the case gave the value; ``rule`` is what the rule would have chosen
     rule: object = None
+    warning: bool = False  # a note the user should act on: the pre-flight's WARNING line, and the run's
 
 
 class Choices:
@@ -43,9 +44,9 @@ class Choices:
             self.made.append(Choice(key, sec[name], reason, pinned=True, rule=value))
         return sec[name]
 
-    def note(self, key: str, reason: str):
-        """A decision that sets no key (a check on the predicted answer)."""
-        self.made.append(Choice(key, None, reason))
+    def note(self, key: str, reason: str, warning: bool = False):
+        """A decision that sets no key (a check on the predicted answer); ``warning``: one to act on."""
+        self.made.append(Choice(key, None, reason, warning=warning))
 
 
 def chosen(case: dict, key: str) -> bool:
@@ -88,7 +89,7 @@ def lines(choices: list[Choice]) -> list[str]:
             out.append(f"fidelity: {c.key} = {c.value!r} as pinned in the case (the rule: {_fmt(c.rule)}; "
                        f"{c.reason})")
         elif c.value is None:
-            out.append(f"fidelity: {c.key}: {c.reason}")
+            out.append(f"{'WARNING: ' if c.warning else ''}fidelity: {c.key}: {c.reason}")
         else:
             out.append(f"fidelity: {c.key} = {_fmt(c.value)} chosen: {c.reason}")
     return out

@@ -60,6 +60,9 @@ ELEMENTS_PER_SPAN, ELEMENTS_ACROSS = 20, 16
 # wrong on the safe side costs little: with the coupled start-up the two-way runs cost what
 # startup_cost() reads from the same benchmark's rows.
 ONE_WAY_SAG_PER_RADIUS = 0.3
+# The sag a coupled run reached over the at-rest FE prediction, over the scene corpus's runs
+# (benchmarks/scene_corpus.py, docs/scene_corpus.md): 0.90-1.10 below 3 m/s, up to 1.43 above.
+RUN_OVER_PREDICTED_SAG = 1.43
 # Beds auto starts with and grows to (coupler/beds.py): at 8 beds the 68 % interval's Student t
 # factor is 1.08 (1.84 at 2 beds), the 95 % one 2.36 (12.7 at 2).
 START_BEDS, MAX_BEDS = 2, 8
@@ -227,6 +230,11 @@ def choose(path, case, ch, build_model) -> None:
     ch.note("belt.tension", f"predicted mid-span sag {1e3 * sag:.1f} mm (FE under the bulk's weight at rest; string "
             f"{1e3 * pred['string_m']:.1f} mm), {100 * sag / b['pitch']:.2f} % of the pitch; the linear shell holds "
             f"to {100 * limit:.1f} %")
+    if sag * RUN_OVER_PREDICTED_SAG / b["pitch"] > limit:
+        ch.note("belt.tension", f"the run may stop at the linear shell's range: the coupled runs of the scene corpus "
+                f"sagged up to {RUN_OVER_PREDICTED_SAG:g} x this prediction (the most on belts faster than 3 m/s; "
+                f"docs/scene_corpus.md), {100 * RUN_OVER_PREDICTED_SAG * sag / b['pitch']:.1f} % of the pitch here; "
+                "raise belt.tension or shorten belt.pitch to be sure", warning=True)
     two_way = sag > ONE_WAY_SAG_PER_RADIUS * r
     mode = ch.set("coupling.mode", "two-way" if two_way else "one-way",
                   (f"the predicted sag ({1e3 * sag:.1f} mm) exceeds {ONE_WAY_SAG_PER_RADIUS:g} particle radius "

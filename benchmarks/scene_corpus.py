@@ -205,6 +205,31 @@ def table(rows) -> str:
     return "\n".join(lines)
 
 
+def write_page(rows, minutes, jobs):
+    """docs/scene_corpus.md: what the corpus is, how each case ended, and the refusals' limits."""
+    refused = [r for r in rows if r["outcome"].startswith("refused")]
+    text = [
+        "# The scene corpus: physics-only conveyors, run as a new user would",
+        "",
+        "`benchmarks/scene_corpus.py` (the docstring says how the 32 cases are drawn) checks and runs each",
+        "case with `case.fidelity = \"auto\"`, one bed and at most 3000 particles, and classifies how it ends:",
+        "`done` (converged, converged within noise, or one-way), `refused by check` / `refused at run time`",
+        "(exit 2, one paragraph, at a limit of `docs/stability.md`), or `FAIL` (an engine abort, a traceback,",
+        "a stop at `coupling.max_iterations`). The fastest three `done` cases, a fabric belt among them, run",
+        "in `make test` (`tests/test_scene_corpus.py`).",
+        "",
+        f"Last run: {minutes:.0f} min on this 2-core machine with {jobs} cases at a time.",
+        "",
+        table(rows),
+        "",
+        "The refusals and the limits they name:",
+        "",
+        *[f"- {r['name']}: {r['detail'][:240]}" for r in refused],
+        "",
+    ]
+    (ROOT / "docs" / "scene_corpus.md").write_text("\n".join(text), encoding="utf-8")
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--jobs", type=int, default=2)
@@ -232,6 +257,7 @@ def main(argv=None):
             w = csv.DictWriter(fh, fieldnames=list(rows[0]))
             w.writeheader()
             w.writerows(rows)
+        write_page(rows, (time.perf_counter() - t0) / 60, a.jobs)
     print(table(rows))
     return 0 if all(r["outcome"] == "done" or r["outcome"].startswith("refused") for r in rows) else 1
 

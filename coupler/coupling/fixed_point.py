@@ -128,6 +128,7 @@ class LoopResult:
     u_wall: np.ndarray
     accelerator: dict = field(default_factory=dict)
     warnings: list = field(default_factory=list)
+    notes: list = field(default_factory=list)  # what the user should know but need not act on
 
 
 @dataclass
@@ -233,17 +234,24 @@ class FixedPointLoop:
             prog.end()
             u_wall = u_next
         ended = "one-way" if s.mode == "one-way" else ("converged" if done else "max_iterations")
-        warnings = self.warnings
+        warnings, notes = self.warnings, []
         if done and "noise" in (entry["bounds"]["displacement_by"], entry["bounds"]["load_by"]):
             # Steady within the DEM's noise: say so, and how far that is from the tolerance.
             ended = "converged_within_noise"
             for name in ("displacement", "load"):
                 tol = s.tolerance_displacement if name == "displacement" else s.tolerance_load
                 if entry["bounds"][f"{name}_by"] == "noise" and entry["bounds"][name] > 2 * tol:
-                    warnings.append(f"the {name} criterion was held to 2 x its sampling noise, "
-                                    f"{100 * entry['bounds'][name]:.1f} %, not to its tolerance {100 * tol:g} %: "
-                                    "the DEM window is too short to resolve that tolerance (lengthen "
-                                    "dem.average_time to test it)")
+                    held = (f"the {name} criterion was held to 2 x its sampling noise, "
+                            f"{100 * entry['bounds'][name]:.1f} %, not to its tolerance {100 * tol:g} %")
+                    if s.target_error is not None:
+                        # the windows end on the outputs' error, not on this field's: the iteration
+                        # stopped because shape and load changed less than their noise
+                        notes.append(f"{held}: the windows end when the outputs are known to dem.target_error "
+                                     f"({100 * s.target_error:g} %), and the {name} field changed less than its "
+                                     "noise between the last two iterations")
+                    else:
+                        warnings.append(f"{held}: the DEM window is too short to resolve that tolerance (lengthen "
+                                        "dem.average_time to test it)")
         if ended == "max_iterations":
             failed = [n for n, ok in entry["criteria_passed"].items() if not ok]
             warnings.append(f"not converged after {it} iterations (coupling.max_iterations): the "
@@ -253,7 +261,7 @@ class FixedPointLoop:
         return LoopResult(history, None if s.mode == "one-way" else bool(done), ended, sol, fn, ff, facets,
                           u_wall, {"kind": self.accelerator.kind, "final_factor": self.accelerator.factor,
                                    "clipped": self.accelerator.clipped, "held_within_noise": self.accelerator.held},
-                          warnings)
+                          warnings, notes)
 
     def _steady_window(self, it):
         """A DEM window that is steady: a window still in a transient (the load or the bulk's

@@ -255,6 +255,9 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False, resume: dict 
     for w in res.warnings:
         warnings.append(w)
         prog.say("WARNING: " + w)
+    for n in res.notes:
+        summary.setdefault("notes", []).append(n)
+        prog.say("NOTE: " + n)
     membrane = membrane_check.assess(model.membrane_forces(res.solution), b)
     if membrane["verdict"] != "tension":
         warnings.append(membrane_check.describe(membrane, b["tension"]))

@@ -1,0 +1,65 @@
+"""A slice of the physics-only conveyor corpus (benchmarks/scene_corpus.py, issue 23) with the
+real engines: the fastest cases the corpus recorded as done, a fabric belt among them, run
+as a new user would (`coupler check`, then `coupler CASE` with fidelity auto), two at a time.
+Each must end as done — never an engine abort, a traceback, or a stop at
+coupling.max_iterations — and carry its load: the roll loads of an idler balance belt and
+bulk weight of a pitch."""
+import csv
+import json
+import sys
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import pytest
+
+from conftest import run_cli
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "benchmarks"))
+import scene_corpus  # noqa: E402
+
+SLICE = 3
+
+
+def _slice():
+    with open(ROOT / "docs" / "scene_corpus.csv") as fh:
+        rows = [r for r in csv.DictReader(fh) if r["outcome"] == "done"]
+    rows.sort(key=lambda r: float(r["wall_s"]))
+    fabric = next(r for r in rows if "EP" in r["belt"] or "fabric" in r["belt"])
+    names = [r["name"] for r in rows[:SLICE]]
+    if fabric["name"] not in names:
+        names[-1] = fabric["name"]
+    return names
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    cases = {c["name"]: c for c in scene_corpus.corpus()}
+
+    def one(name):
+        folder = tmp_path_factory.mktemp(name)
+        (folder / "case.toml").write_text(cases[name]["text"])
+        check = run_cli("check", str(folder))
+        run = run_cli(str(folder), "--quiet") if check.returncode == 0 else None
+        return folder, check, run
+
+    with ThreadPoolExecutor(2) as ex:
+        return dict(zip(_slice(), ex.map(one, _slice())))
+
+
+def test_the_slice_holds_a_fabric_belt():
+    cases = {c["name"]: c for c in scene_corpus.corpus()}
+    assert any("EP" in cases[n]["belt"] or "fabric" in cases[n]["belt"] for n in _slice())
+
+
+@pytest.mark.parametrize("name", _slice())
+def test_corpus_case_runs_to_done(name, runs):
+    folder, check, run = runs[name]
+    assert check.returncode == 0, check.stderr
+    assert run.returncode == 0 and "Traceback" not in run.stderr, run.stderr[-2000:]
+    s = json.loads((folder / "results" / "summary.json").read_text())
+    assert s["status"] == "done"
+    assert s["ended_by"] in ("converged", "converged_within_noise", "one-way"), s["ended_by"]
+    # 3 %: the conveyor scene's acceptance bound (the time-averaging noise of the DEM load and its
+    # fore/aft shift; tests/test_conveyor.py), on the middle idler
+    assert abs(s["metrics"]["equilibrium_error_per_idler"]["middle"]) <= 0.03

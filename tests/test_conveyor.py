@@ -57,13 +57,17 @@ def test_bearing_loads_and_sag_carry_standard_errors(run):
 def test_one_bed_says_its_error_bars_are_its_window_only(run):
     """dem.beds = 1: every error bar is labelled as this bed's window's, and the
     measured scatter between beds is quoted beside it; the seed's own scene shows Table 1."""
+    from coupler.bed_statistics import typical_scatter
+
     out, s = run
     assert s["error_bars"] == "this bed's window only" and s["standard_errors"]["meaning"].startswith(s["error_bars"])
     rel = s["bed_scatter"]["relative_sd"]
-    assert rel["Fr3a"] == 0.023 and rel["sag_mid_span"] == 0.018  # the six-bed measurement (no bed_scatter.csv in docs yet)
-    assert s["bed_scatter"]["typical_sd"]["Fr2a"] == pytest.approx(0.010 * s["bearing_loads_middle_station_N"]["Fr2a"])
+    measured = {k: v["relative_sd"] for k, v in typical_scatter().items()}  # docs/bed_scatter.csv (the benchmark's)
+    assert rel == measured and set(rel) >= {"Fr1a", "Fr3a", "sag_mid_span"}
+    assert s["bed_scatter"]["typical_sd"]["Fr2a"] == pytest.approx(measured["Fr2a"] * s["bearing_loads_middle_station_N"]["Fr2a"])
     txt = (out / "bearing_loads.txt").read_text()
-    assert "± standard error, this bed's window only" in txt and "Fr3a 2.3 %" in txt and "dem.beds = 2" in txt
+    assert ("± standard error, this bed's window only" in txt and f"Fr3a {100 * measured['Fr3a']:.1f} %" in txt
+            and "dem.beds = 2" in txt)
     assert "Table 1 FEM-DEM" in txt and s["baselines"]["seed_table1_applies"]
     assert "\ntypical_bed_to_bed_relative_sd," in (out / "bearing_loads.csv").read_text()
     html = (out / "report.html").read_text()
@@ -98,12 +102,11 @@ def test_vertical_equilibrium_per_idler(run):
 def test_wing_roll_symmetry(run):
     _, s = run
     # Left and right wing rolls under a symmetric stream, one bed: their difference within 3 sigma
-    # of what a bed's packing gives (the measured scatter between beds of this case, typical_scatter;
-    # 5 % flat was inside it: this bed's rigid-wall window is 7 % asymmetric on the outer wings),
-    # or the scene's acceptance bound of 5 % where that is larger.
-    from coupler.bed_statistics import typical_scatter
+    # of what a bed's packing gives (the measured scatter between six beds of this very case,
+    # MEASURED_SCATTER; 5 % flat was inside it: this bed's rigid-wall window is 7 % asymmetric on
+    # the outer wings), or the scene's acceptance bound of 5 % where that is larger.
+    from coupler.bed_statistics import MEASURED_SCATTER as sd
 
-    sd = {k: v["relative_sd"] for k, v in typical_scatter().items()}
     b = s["bearing_loads_middle_station_N"]
     for key, rel in s["metrics"]["wing_symmetry"].items():
         if key == "Fa":

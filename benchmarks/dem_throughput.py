@@ -1,4 +1,4 @@
-"""LIGGGHTS at its throughput (issue 22, item 2): what the DEM's "Other" time is, and which
+"""LIGGGHTS at its throughput: what the DEM's "Other" time is, and which
 input settings buy particle-steps per second without changing the answer.
 
     .venv/bin/python benchmarks/dem_throughput.py [--repeats 3] [--steps 1000] [--only a,b] [--profile] [OUT_DIR]
@@ -189,11 +189,11 @@ def _skin(k):
 
 
 # One change at a time against the baseline (the coupler's window input today). The letters are
-# the brief's groups (issue 22, item 2).
+# the groups of variants measured.
 VARIANTS = {
     "base": {"what": "the coupler's force window (adapters/liggghts_scripts.py: skin 0.5 r, sort 1000, "
                      "check/timestep 1000, binary mesh/vtk dump every sample interval)"},
-    "before": {"what": "the window before issue 22 item 2: the same with the ASCII mesh/vtk dump",
+    "before": {"what": "the window before the binary dump: the same with the ASCII mesh/vtk dump",
                "timed": [("dump_modify fdump binary", None)]},
     "a_floor": {"what": "floor: the bed between primitive walls (z-plane + x-cylinder, shear at belt speed), "
                         "no mesh, no dump", "floor": True, "dump_intervals": 0},

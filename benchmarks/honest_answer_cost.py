@@ -1,4 +1,4 @@
-"""What an honest answer for the seed scene costs (issue 22's figure of merit): the wall time
+"""What an honest answer for the seed scene costs: the wall time
 of `cases/auto_seed` with fidelity auto — independent beds side by side, as many as its
 target error needs — to a combined standard error (the scatter between beds included) of
 <= 1 % on Fr2a and Fr2b and <= 2 % on every other bearing load and the sag; beside it the
@@ -8,7 +8,7 @@ variants one after the other on the same machine.
 
     .venv/bin/python benchmarks/honest_answer_cost.py [OUT_DIR]     (about 4 min on 2 cores)
 
-Goals (issue 22): <= 60 s on 2 cores, two-way <= 1.15 x one-way, "Other" <= 25 %.
+Goals: <= 60 s on 2 cores, two-way <= 1.15 x one-way, "Other" <= 25 %.
 """
 import json
 import re

@@ -1,4 +1,4 @@
-"""Any reasonable conveyor runs (issue 23): a corpus of physics-only conveyor scenes, each
+"""Any reasonable conveyor runs: a corpus of physics-only conveyor scenes, each
 `check`ed and run with case.fidelity = 'auto' as a new user would, at a particle count the
 corpus caps (bulk.radius pinned larger than auto's where the cap binds), one bed each
 (dem.beds = 1: the scenes are on trial, not their statistics).

@@ -195,8 +195,8 @@ SCATTER_CSV = Path(__file__).resolve().parents[1] / "docs" / "bed_scatter.csv"
 SCATTER_COLUMNS = ("output", "relative_sd", "beds", "scene", "source")
 # The measured relative standard deviation between beds that differ only in their insertion
 # seed (six beds of cases/three_idlers_quick, all done, measured before dem.beds existed). The
-# coverage benchmark (error_coverage.py in benchmarks, to come) replaces it by writing SCATTER_CSV
-# with SCATTER_COLUMNS.
+# coverage benchmark (benchmarks/error_coverage.py, ten beds of the seed scene) replaces it: SCATTER_CSV
+# with SCATTER_COLUMNS, read by typical_scatter.
 MEASURED_SCATTER = {"Fr1a": 0.007, "Fr1b": 0.011, "Fr2a": 0.010, "Fr2b": 0.007, "Fr3a": 0.023, "Fr3b": 0.011,
                     "sag_mid_span": 0.018}
 MEASURED_SOURCE = ("six beds of cases/three_idlers_quick differing only in bulk.seed", 6, "three_idlers_quick")

@@ -1,4 +1,4 @@
-"""A slice of the physics-only conveyor corpus (benchmarks/scene_corpus.py, issue 23) with the
+"""A slice of the physics-only conveyor corpus (benchmarks/scene_corpus.py) with the
 real engines: the fastest cases the corpus recorded as done, a fabric belt among them, run
 as a new user would (`coupler check`, then `coupler CASE` with fidelity auto), two at a time.
 Each must end as done — never an engine abort, a traceback, or a stop at

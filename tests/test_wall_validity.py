@@ -1,4 +1,4 @@
-"""Every DEM wall the coupler writes is valid or refused before LIGGGHTS reads it (issue 23):
+"""Every DEM wall the coupler writes is valid or refused before LIGGGHTS reads it:
 collapsed and inverted facets, the periodic seam, and the in-plane slide of a periodic belt
 that collapsed the seam's facets of a fabric belt during its start-up. No engine runs here:
 the wall is numpy, and the refusal must come before the DEM engine starts."""
@@ -68,7 +68,7 @@ def test_a_flipped_facet_is_refused_as_inverted():
 
 
 def test_a_slide_along_the_periodic_axis_leaves_the_wall_valid_and_unchanged():
-    # What broke the fabric belt (issue 23): the start-up's drag slid the FE belt 8-13 mm
+    # What broke a fabric belt (EP800/4, 30 kN): the start-up's drag slid the FE belt 8-13 mm
     # along x against its one axial restraint; clipping that to the box collapsed the facets
     # of the seam's first element column. Along a periodic axis the wall keeps its coordinate.
     bm, p = _problem()

@@ -24,7 +24,7 @@ def keep_in_period(fac, reference, scene):
     belt is the wall's surface velocity). The in-plane displacement along the belt can be
     large — the start-up's drag on a fabric belt (EP800/4, 30 kN) moved the FE belt 8-13 mm
     against its one axial restraint — and clipping it to the box collapsed the facets at the
-    seam (issue 23). What is dropped moves the surface by u_x x its slope (< 1 mm there)."""
+    seam of a fabric belt. What is dropped moves the surface by u_x x its slope (< 1 mm there)."""
     for ax, per in enumerate(scene.periodic):
         if per:
             fac.vertices[:, :, ax] = reference.vertices[:, :, ax]

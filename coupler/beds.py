@@ -241,6 +241,7 @@ def run_beds(case: dict, checks: list, out, quiet: bool = False, resume: bool = 
             combine_beds(case, out, summary, range(n))
             if case["dem"].get("max_beds"):
                 n = _grow(case, out, summary, n, at_once, cores, quiet, t0)
+            _pictures_of_one_bed(out, summary)
             summary["wall_time_s"] = {**(summary.get("wall_time_s") or {}), "total": time.perf_counter() - t0}
             write_summary(out, summary)
         except KeyboardInterrupt as exc:
@@ -261,6 +262,24 @@ def run_beds(case: dict, checks: list, out, quiet: bool = False, resume: bool = 
         finally:
             run_report.finish(out, summary, quiet=quiet)
     return summary
+
+
+# One bed's pictures for the combined report (the shape of one bed; the numbers are the mean's)
+BED_PICTURES = ("scene_oblique.png", "scene_axial.png", "deflection_longitudinal.png", "section_midspan.png",
+                "convergence.png")
+
+
+def _pictures_of_one_bed(out: Path, summary: dict) -> None:
+    """Copy the pictures of the first bed done to the top of RESULTS, and say whose they are."""
+    done = [i for i, s in bed_summaries(out).items() if s.get("status") == "done"]
+    if not done:
+        return
+    src = bed_folder(out, done[0])
+    copied = [name for name in BED_PICTURES if (src / name).is_file()]
+    for name in copied:
+        shutil.copy(src / name, out / name)
+    if copied:
+        summary["beds"]["pictures_from"] = f"bed_{done[0]}"
 
 
 # The scene outputs a growing run must know to dem.target_error (the bearing loads' radial

@@ -127,24 +127,37 @@ def test_auto_run_records_its_choices(auto_run):
     out, s = auto_run
     assert s["status"] == "done"
     keys = {c["key"] for c in s["fidelity"]["choices"]}
-    assert {"bulk.radius", "dem.timestep", "belt.element_size", "coupling.mode", "dem.target_error"} <= keys
+    assert {"bulk.radius", "dem.timestep", "belt.element_size", "coupling.mode", "dem.target_error",
+            "dem.beds", "dem.max_beds"} <= keys
     assert any(line.startswith("fidelity: coupling.mode") for line in s["checks"])
-    # the windows ended on the chosen target error or at their longest, and the summary says which
-    assert s["history"][-1]["window"]["ended_by"] in ("target_error", "max_average_time")
-    se, f = s["bearing_loads_middle_station_se_N"], s["bearing_loads_middle_station_N"]
-    assert all(se[k] > 0 for k in ("Fr1a", "Fr2a"))
-    window = s["history"][-1]["window"]
     target = next(c["value"] for c in s["fidelity"]["choices"] if c["key"] == "dem.target_error")
     longest = next(c["value"] for c in s["fidelity"]["choices"] if c["key"] == "dem.max_average_time")
-    if window["ended_by"] == "target_error":  # every output known to the target (1e-4: rounding)
-        assert all(se[k] <= target * abs(f[k]) * 1.0001 for k in ("Fr1a", "Fr1b", "Fr2a", "Fr2b"))
-        assert window["max_relative_error"] <= target
-    else:  # the longest window ran out first, and the summary says what was not reached
-        assert window["length_s"] >= 0.999 * longest and window["max_relative_error"] > target
+    # independent beds, as many as the target needed: the growing says how it ended
+    b = s["beds"]
+    assert b["combined"] >= 2 and b["grown_by"] in ("target_error", "max_beds", "max_wall_hours")
+    if b["grown_by"] == "target_error":
+        assert b["rounds"][-1]["worst_relative_error"] <= target
+    else:
+        assert b["rounds"][-1]["worst_relative_error"] > target
+    # every bed's windows ended on the chosen target error or at their longest, and its summary says which
+    beds = sorted((out / "beds").glob("bed_*/summary.json"))
+    assert len(beds) == b["combined"]
+    for path in beds:
+        bed = json.loads(path.read_text())
+        window = bed["history"][-1]["window"]
+        se, f = bed["bearing_loads_middle_station_se_N"], bed["bearing_loads_middle_station_N"]
+        assert all(se[k] > 0 for k in ("Fr1a", "Fr2a"))
+        if window["ended_by"] == "target_error":  # every output known to the target (1e-4: rounding)
+            assert all(se[k] <= target * abs(f[k]) * 1.0001 for k in ("Fr1a", "Fr1b", "Fr2a", "Fr2b"))
+            assert window["max_relative_error"] <= target
+        else:  # the longest window ran out first, and the summary says what was not reached
+            assert window["ended_by"] == "max_average_time"
+            assert window["length_s"] >= 0.999 * longest and window["max_relative_error"] > target
     assert json.loads((out / "summary.json").read_text())["fidelity"]["setting"] == "auto"
     # the results folder holds the case as run, which loads with every chosen value
     used = load_case_file(out / "case_used.toml")
     assert used["bulk"]["radius"] == next(c["value"] for c in s["fidelity"]["choices"] if c["key"] == "bulk.radius")
+    assert used["dem"]["beds"] == 2 and used["dem"]["max_beds"] == 8
     assert (out / "scene_oblique.png").is_file()  # the renderer reads the case as run
 
 

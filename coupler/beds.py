@@ -295,7 +295,9 @@ def worst_relative_error(summary: dict) -> tuple[str | None, float]:
     worst = (None, 0.0)
     for path, o in (summary.get("beds") or {}).get("outputs", {}).items():
         mean, se = o.get("mean"), o.get("se")
-        if not GROWN.match(path) or mean in (None, 0) or se is None:
+        # an output consistent with zero has no relative error to meet (the flexure resistance of a
+        # one-way run is 0 up to round-off: it grew such a run to dem.max_beds)
+        if not GROWN.match(path) or mean is None or se is None or abs(mean) <= 2 * se:
             continue
         if abs(se / mean) > worst[1]:
             worst = (path, abs(se / mean))

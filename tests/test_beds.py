@@ -324,6 +324,7 @@ def test_a_growing_run_adds_rounds_until_the_target_or_its_limits(monkeypatch, t
         summary["beds"] = {"outputs": {
             "bearing_loads_middle_station_N.Fr1a": {"mean": 60.0, "se": 60.0 * 0.03 / (n / 2) ** 0.5},
             "bearing_loads_middle_station_N.Fa1": {"mean": 1e-12, "se": 1.0},  # axial: not judged
+            "flexure_resistance.resistance_N": {"mean": 4.7e-16, "se": 1.3e-15},  # one-way's: consistent with 0
             "metrics.sag_mid_span_m": {"mean": 0.0125, "se": 0.0125 * 0.01}}}
         return summary
 

@@ -327,7 +327,8 @@ CONVEYOR_DEM = Section(DEM.doc, {
     "accelerate_time": Key(float, "time with the belt moving before the first window", unit="s", gt=0.0,
                            max=MAX_SIM_TIME, auto=True),
 })
-CONVEYOR_COUPLING = Section(COUPLING.doc, {k: replace(v, auto=k in ("mode", "startup", "max_iterations"))
+CONVEYOR_COUPLING = Section(COUPLING.doc, {k: replace(v, auto=k in ("mode", "startup", "max_iterations", "relaxation",
+                                                                     "relaxation_factor"))
                                            for k, v in COUPLING.keys.items()})
 
 

@@ -32,7 +32,7 @@ from meshes.facets import facets_from_mesh
 
 from .. import belt_section, swap_limits, transfer, trough_beam
 from ..schema import AUTO
-from ..sections import DEM
+from ..sections import COUPLING, DEM
 from ..errors import CaseError
 from .conveyor_report import mid_sag
 
@@ -69,6 +69,7 @@ START_BEDS, MAX_BEDS = 2, 8
 # Two-way iterations auto allows: the four geometries needed 1-4 (docs/fidelity_geometries.csv),
 # the loop stops at the first that is steady within its noise.
 MAX_ITERATIONS = 6
+RELAXATION_FACTOR = 0.7  # constant relaxation of auto's two-way runs (stability map 4)
 # The rows of benchmarks/fidelity_geometries.py: auto, and auto's settings run one-way, per geometry.
 GEOMETRY_ROWS = Path(__file__).resolve().parents[2] / "docs" / "fidelity_geometries.csv"
 
@@ -251,6 +252,14 @@ def choose(path, case, ch, build_model) -> None:
                "rigid start-up's within the run-to-run scatter (benchmarks/two_way_cost.py)")
         got = startup_cost()
         most = max((it for _, it in got.values()), default=None) if got else None
+        ch.set("coupling.relaxation", "constant",
+               "constant under-relaxation: the coupling map's gain is -0.05 to +0.53 over 2-30 kN and 0-6 m/s "
+               "(docs/stability.md, map 4: any factor <= 1 converges), and Aitken's factor, estimated from noisy "
+               "residuals, fell to 0.09-0.13 on a fabric belt and left it 7-10 % from its answer after 6 iterations "
+               "(constant 0.7: converged within noise at 3)")
+        ch.set("coupling.relaxation_factor", RELAXATION_FACTOR,
+               f"{RELAXATION_FACTOR:g}: the error shrinks to 0.3-0.67 of itself per iteration over the measured gains, "
+               "and a window's noise reaches the wall damped")
         ch.set("coupling.max_iterations", MAX_ITERATIONS,
                f"room for the iterations the noise drives: {most if most else 'up to 4'} at most over the "
                f"benchmark's geometries (docs/{GEOMETRY_ROWS.name}); the loop ends as soon as shape and load are "
@@ -259,6 +268,8 @@ def choose(path, case, ch, build_model) -> None:
     else:
         ch.set("coupling.startup", "rigid", "one-way: the wall stays as built")
         ch.set("coupling.max_iterations", 1, "one-way: one window on the rigid wall")
+        ch.set("coupling.relaxation", COUPLING.keys["relaxation"].default, "one-way: the wall never moves")
+        ch.set("coupling.relaxation_factor", COUPLING.keys["relaxation_factor"].default, "one-way: the wall never moves")
 
 
 def _relax_time(ch, d, max_jump, m) -> None:

@@ -190,10 +190,8 @@ def _node_normals(mesh: ShellMesh) -> np.ndarray:
     used = np.unique(np.concatenate([b.cells.ravel() for b in mesh.blocks]))
     if np.any(norm[used] < 1e-6):
         bad = used[norm[used] < 1e-6][0]
-        err = FacetError(f"node {bad}: element normals cancel there (inconsistent orientation, or an element "
+        raise FacetError(f"node {bad}: element normals cancel there (inconsistent orientation, or an element "
                          "folded onto itself)")
-        err.node = int(bad)
-        raise err
     with np.errstate(invalid="ignore", divide="ignore"):
         return acc / norm[:, None]
 

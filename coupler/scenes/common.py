@@ -38,7 +38,7 @@ def validate(fac, box, path_hint):
         raise MeshError(f"the belt STL for {path_hint} would be altered by the DEM engine: {exc}") from None
 
 
-def wall_refusal(bad, label, u, mesh) -> str:
+def wall_refusal(bad, label, u) -> str:
     """One paragraph: which swap, which facet, where, and what to change."""
     x, y, z = bad.where
     umax = float(np.abs(u).max()) if u is not None else 0.0
@@ -149,14 +149,14 @@ class ShellWallProblem:
             return self._reference
         moved = facets_from_mesh(self.mesh.displaced(self.wall_displacement(u)), split=tr["split"],
                                  reference=self.mesh)
+        # (nothing moves along a periodic axis: wall_displacement dropped it, the offset is the reference's)
         fac = replace(self._reference, vertices=self._reference.vertices + (moved.vertices - self._mid.vertices))
-        fac = keep_in_period(fac, self._reference, scene)
         self.seam_closed_m = max(self.seam_closed_m, close_seam(fac, self._seam))
         # judged against the undeformed wall first (its message says where and what to change),
         # then by the engine's own rules (duplicates, its node precision)
         bad = check_wall(fac, self._reference, scene.box, scene.periodic, scene.material.radius)
         if bad is not None:
-            raise MeshError(wall_refusal(bad, f"{self.hint}{label}", u, self.mesh))
+            raise MeshError(wall_refusal(bad, f"{self.hint}{label}", u))
         validate(fac, scene.box, f"{self.hint}{label}")
         return fac
 

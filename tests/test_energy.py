@@ -291,6 +291,32 @@ def test_flexure_strips_of_a_gauss_grid_give_the_grid_result():
     assert got["half_harmonics_per_metre_N_per_m"] < got["per_metre_N_per_m"]
 
 
+def test_lines_with_their_own_points_sum_to_the_lines_one_at_a_time():
+    """One call over lines that each keep their own x and weights (how the flexure of every window
+    sample is batched, coupler/scenes/conveyor_energy.py) equals the sum of one call per line, in
+    every reported part (round-off: 1e-12)."""
+    rng = np.random.default_rng(3)
+    a, nx, ns = 2.0, 48, 6
+    x = np.sort(rng.uniform(0, a, (nx, ns)), axis=0)
+    w = rng.uniform(0.5, 1.5, (nx, ns))
+    w *= a / w.sum(axis=0)
+    ds = rng.uniform(0.01, 0.05, ns)
+    E = rng.normal(size=(nx, ns, 8)) * 1e-3
+    K = bf.section_stiffness(np.diag([2e8, 2e5, 6e4]), np.diag([1e3, 0, 0]), np.diag([130.0, 7.5, 1.9]),
+                             np.eye(2) * 5e4)
+    eta = np.linspace(0.01, 0.1, 8)
+    got = bf.resistance(E, x, w, ds, K, eta, a, n_max=20)
+    one = [bf.resistance(E[:, j:j + 1], x[:, j], w[:, j], ds[j:j + 1], K, eta, a, n_max=20) for j in range(ns)]
+    assert got.per_metre_N_per_m == pytest.approx(sum(r.per_metre_N_per_m for r in one), rel=1e-12)
+    assert got.cyclic_energy_J == pytest.approx(sum(r.cyclic_energy_J for r in one), rel=1e-12)
+    assert got.naive_per_metre_N_per_m == pytest.approx(sum(r.naive_per_metre_N_per_m for r in one), rel=1e-12)
+    for g in bf.GROUPS:
+        assert got.by_group_N_per_m[g] == pytest.approx(sum(r.by_group_N_per_m[g] for r in one), rel=1e-12)
+    np.testing.assert_allclose(got.spectrum_N_per_m, sum(r.spectrum_N_per_m for r in one), rtol=1e-12)
+    with pytest.raises(ValueError, match="covered length"):
+        bf.resistance(E, x, w * 1.01, ds, K, eta, a)
+
+
 def test_main_resistance_text_and_rows():
     from coupler.scenes import conveyor_energy as ce
 

@@ -85,36 +85,45 @@ def _group_parts(Q: np.ndarray) -> dict:
 def resistance(E, x, x_weights, s_weights, K, eta, length: float, n_max: int | None = None) -> FlexureResistance:
     """Flexure resistance per metre of conveyor from generalised strains sampled over the covered length.
 
-    E: (n_x, n_s, 8) strains at positions x (n_x,) along the belt (any points in one period
+    E: (n_x, n_s, 8) strains at positions x along the belt (any points in one period
     [x0, x0 + length), e.g. Gauss points of a structured mesh) and n_s material lines across;
-    x_weights (n_x,): quadrature weights along x (sum = length); s_weights (n_s,): width each line
-    stands for [m]; K (8, 8) section stiffness; eta: loss factor(s), scalar or (8,);
+    x (n_x,) shared by the lines, or (n_x, n_s) each line its own; x_weights likewise, (n_x,) or
+    (n_x, n_s): quadrature weights along x (each line's sum = length); s_weights (n_s,): width
+    each line stands for [m]; K (8, 8) section stiffness; eta: loss factor(s), scalar or (8,);
     n_max: highest harmonic (default: n_x // 2, what the sampling resolves)."""
     E = np.asarray(E, float)
-    x, wx, ws = (np.asarray(v, float) for v in (x, x_weights, s_weights))
-    if E.ndim != 3 or E.shape != (len(x), len(ws), N_STRAIN):
-        raise ValueError(f"E must be (n_x, n_s, 8) = ({len(x)}, {len(ws)}, 8), got {E.shape}")
-    if abs(wx.sum() - length) > 1e-9 * length:
-        raise ValueError(f"x_weights sum to {wx.sum():g} m, not the covered length {length:g} m")
-    n_max = len(x) // 2 if n_max is None else int(n_max)
+    ws = np.asarray(s_weights, float)
+    if E.ndim != 3 or E.shape[1:] != (len(ws), N_STRAIN):
+        raise ValueError(f"E must be (n_x, n_s, 8) with n_s = {len(ws)}, got {E.shape}")
+    shape = E.shape[:2]
+    try:
+        x, wx = (np.broadcast_to(np.asarray(v, float).reshape(len(v), -1), shape) for v in (x, x_weights))
+    except ValueError:
+        raise ValueError(f"x and x_weights must be (n_x,) or (n_x, n_s) = {shape}, got "
+                         f"{np.shape(x)} and {np.shape(x_weights)}") from None
+    sums = wx.sum(axis=0)
+    if np.any(np.abs(sums - length) > 1e-9 * length):
+        raise ValueError(f"x_weights sum to {sums.min():g}-{sums.max():g} m, not the covered length {length:g} m")
+    n_max = shape[0] // 2 if n_max is None else int(n_max)
     K = np.asarray(K, float)
     Kpp = loss_stiffness(K, eta)
     n = np.arange(1, n_max + 1)
-    ph = np.exp(-2j * np.pi * np.outer(n, x) / length) * wx[None, :] / length  # (n_max, n_x)
-    c = np.einsum("kx,xsi->ksi", ph, E)  # (n_max, n_s, 8)
+    ph = np.exp(-2j * np.pi * n[:, None, None] * x[None] / length) * wx[None] / length  # (n_max, n_x, n_s)
+    # Fourier coefficients, line by line: (n_s, n_max, n_x) @ (n_s, n_x, 8) -> (n_max, n_s, 8)
+    c = np.matmul(ph.transpose(2, 0, 1), E.transpose(1, 0, 2).astype(complex)).transpose(1, 0, 2)
     # per harmonic: sum_s w_s Re(c^H K'' c)
-    quad = np.einsum("s,ksi,ij,ksj->k", ws, c.conj(), Kpp, c).real
+    quad = ((c.conj() @ Kpp) * c).real.sum(axis=2) @ ws
     spectrum = 4.0 * np.pi * n * quad / length
     # cyclic part and its strain energy
-    mean = np.einsum("x,xsi->si", wx, E) / length
+    mean = np.einsum("xs,xsi->si", wx, E) / length
     Ec = E - mean[None]
-    C = np.einsum("x,s,xsi,xsj->ij", wx, ws, Ec, Ec)  # int e_c e_c^T dA
+    C = ((wx * ws[None, :])[..., None] * Ec).reshape(-1, N_STRAIN).T @ Ec.reshape(-1, N_STRAIN)  # int e_c e_c^T dA
     U = 0.5 * float(np.sum(K * C))
     U_by = {k: 0.5 * v for k, v in _group_parts(K * C).items()}
     naive = 4.0 * np.pi * 0.5 * float(np.sum(Kpp * C)) / length ** 2
-    by = {k: 0.0 for k in GROUPS}
-    for k in range(n_max):  # group split of the dissipation, harmonic by harmonic
-        Ck = np.einsum("s,si,sj->ij", ws, c[k].conj(), c[k]).real
-        for g, v in _group_parts(Kpp * Ck).items():
-            by[g] += 4.0 * np.pi * (k + 1) * v / length
+    # group split of the dissipation: the split is linear in the matrix, so the harmonics'
+    # matrices are summed with their weights 4 pi n / L first and split once
+    a = (4.0 * np.pi * n / length)[:, None] * ws[None, :]  # (n_max, n_s)
+    Cw = ((a[..., None] * c.conj()).reshape(-1, N_STRAIN).T @ c.reshape(-1, N_STRAIN)).real
+    by = _group_parts(Kpp * Cw)
     return FlexureResistance(float(spectrum.sum()), by, U, U_by, naive, n_max, spectrum)

@@ -126,12 +126,13 @@ def belt_flexure_per_metre(strips, K, eta, length: float, n_max: int, check: boo
     uniform test load: 1.0, 2.1, 2.8 N/m at 9, 19, 29 harmonics over two spans, while membrane +
     bending go 3.0, 3.3, 3.4 N/m); the real jump is spread over the roll's contact and the belt's thickness,
     which the FE does not model. The shear part is reported apart (``shear_not_summed_N_per_m``)."""
+    batches = _batches(strips, length)
+
     def run(n):
         by = {g: 0.0 for g in belt_flexure.GROUPS}
         naive = 0.0
-        for x, E, w in strips:
-            ds = w.sum() / length
-            r = belt_flexure.resistance(E[:, None, :], x, w / ds, [ds], K, eta, length, n)
+        for x, E, wx, ds in batches:
+            r = belt_flexure.resistance(E, x, wx, ds, K, eta, length, n)
             naive += r.naive_per_metre_N_per_m
             for g, v in r.by_group_N_per_m.items():
                 by[g] += v
@@ -143,6 +144,22 @@ def belt_flexure_per_metre(strips, K, eta, length: float, n_max: int, check: boo
             "half_harmonics_by_group_N_per_m": half,
             "half_harmonics_per_metre_N_per_m": sum(half[g] for g in SUMMED_GROUPS),
             "shear_not_summed_N_per_m": by["shear"], "naive_all_groups_N_per_m": naive, "harmonics": n_max}
+
+
+def _batches(strips, length: float) -> list:
+    """The strips as (x (n_x, n_s), E (n_x, n_s, 8), x_weights (n_x, n_s), widths (n_s,)) batches of
+    strips with the same number of points: the resistance is a sum over strips, so one call per
+    batch gives what one call per strip gives (each strip keeps its own points and weights) at a
+    fraction of the cost — the flexure is computed for every sample of a window."""
+    groups: dict = {}
+    for x, E, w in strips:
+        ds = w.sum() / length
+        groups.setdefault(len(x), []).append((x, E, w / ds, ds))
+    out = []
+    for g in groups.values():
+        xs, Es, wxs, dss = zip(*g)
+        out.append((np.stack(xs, axis=1), np.stack(Es, axis=1), np.stack(wxs, axis=1), np.array(dss)))
+    return out
 
 
 # ---------------------------------------------------------------------------- the run's wiring

@@ -3,6 +3,7 @@ every bed and every LIGGGHTS insertion gets, the one-bed note; and one real two-
 the reduced seed conveyor whose combined summary is checked against its beds' own."""
 import json
 import math
+import os
 import random
 
 import numpy as np
@@ -351,3 +352,30 @@ def test_a_growing_run_adds_rounds_until_the_target_or_its_limits(monkeypatch, t
     combine(case, tmp_path, summary, range(2))
     assert beds._grow(case, tmp_path, summary, 2, 2, 2, True, beds.time.perf_counter()) == 8
     assert summary["beds"]["grown_by"] == "max_beds" and ran == [[2, 3], [4, 5], [6, 7]]
+
+
+def test_only_the_first_bed_done_renders_and_the_top_shows_its_pictures(monkeypatch, tmp_path):
+    """The render claim (coupler/reports/run_report.py claim_render): with the claim named in the
+    environment, a failed bed does not take it, the first bed done does and renders, a later one
+    is told whose pictures are shown; the top level copies the claimant's pictures, not bed 0's."""
+    from coupler.reports import run_report
+    from coupler.run import beds
+
+    out = tmp_path / "results"
+    folders = [beds.bed_folder(out, i) for i in range(3)]
+    for f in folders:
+        f.mkdir(parents=True)
+    with beds._render_once(out) as claim:
+        assert run_report.claim_render(folders[0], {"status": "failed"}) == "a run that ended well"
+        assert run_report.claim_render(folders[2], {"status": "done"}) is None  # bed 2 ended first: it renders
+        assert run_report.claim_render(folders[1], {"status": "done"}) == str(folders[2])
+        for i, f in enumerate(folders):
+            (f / "summary.json").write_text(json.dumps({"status": "failed" if i == 0 else "done"}))
+            (f / "deflection_longitudinal.png").write_bytes(b"bed %d" % i)
+        (folders[2] / "scene_oblique.png").write_bytes(b"rendered")
+        summary = {"beds": {}}
+        beds._pictures_of_one_bed(out, summary, claim)
+    assert summary["beds"]["pictures_from"] == "bed_2" and (out / "scene_oblique.png").read_bytes() == b"rendered"
+    assert (out / "deflection_longitudinal.png").read_bytes() == b"bed 2"
+    assert not claim.exists() and run_report.RENDER_CLAIM_ENV not in os.environ
+    assert run_report.claim_render(folders[1], {"status": "done"}) is None  # a run alone always renders

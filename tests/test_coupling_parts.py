@@ -177,3 +177,23 @@ def test_only_the_loops_solutions_are_guarded():
     with pytest.raises(StabilityError):
         p.observe("iteration")
     assert judged == ["iteration"]
+
+
+def test_a_tracked_wall_noise_and_an_old_load_noise_add_in_quadrature():
+    # answer noise 0.1 x sqrt(6)/5 (halves of 3 and 2 samples); a wall of 0.05 m adds in quadrature,
+    # and a load compared with a noisier one (a start-up chunk) carries that one's noise, not a twin's
+    F = np.ones((1, 3))
+    u = np.array([[0.0, 0.0, -1.0]])
+    d = np.array([[0.0, 0.0, 0.1]])
+    a = 0.1 * np.sqrt(6) / 5
+    n = convergence.half_window_noise([F, F + 0.3], [u + d, u], F, u, half_samples=(3, 2), wall=(0.05, 0.05),
+                                      old_load_noise=0.4)
+    assert n.answer_m == pytest.approx(a) and n.displacement == pytest.approx(np.hypot(a, 0.05))
+    dF = np.sqrt(3 * 0.09) * np.sqrt(6) / 5
+    assert n.load_N == pytest.approx(dF) and n.load == pytest.approx(np.hypot(dF, 0.4) / np.sqrt(3))
+    # the rigid wall (0, 0) is the old last_factor = 0; an update of factor w keeps (1 - w) of the wall
+    assert convergence.half_window_noise([F, F], [u + d, u], F, u, (3, 2), wall=(0.0, 0.0)).displacement == \
+        pytest.approx(convergence.half_window_noise([F, F], [u + d, u], F, u, (3, 2), last_factor=0.0).displacement)
+    assert convergence.relaxed_wall_noise((0.3, 0.4), 1.0, 0.1, 0.2) == pytest.approx((0.1, 0.2))
+    assert convergence.relaxed_wall_noise((0.3, 0.4), 0.5, 0.1, 0.2) == pytest.approx(
+        (np.hypot(0.15, 0.05), np.hypot(0.2, 0.1)))

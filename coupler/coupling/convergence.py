@@ -62,7 +62,24 @@ def residuals(u_fe, u_wall, f_new, f_old, noise_u=None, noise_f=None) -> Residua
     return Residuals(displacement_residual(u_fe, u_wall), load_change(f_new, f_old), noise_u, noise_f)
 
 
-def half_window_noise(f_halves, u_halves, f_mean, u_fe, half_samples=None, last_factor=1.0):
+def _wall_part(last_factor, wall):
+    """How the wall's own noise enters the residual's: (factor on the answer's noise, None) from
+    the steady relaxed average of a constant factor, or (None, (max_m, l2_m)) as tracked."""
+    if wall is not None:
+        return None, wall
+    return np.sqrt(2.0 / (2.0 - min(max(last_factor, 0.0), 1.0))), None
+
+
+def _with_wall(answer_m, answer_l2, last_factor, wall):
+    """The displacement residual's noise (largest nodal, L2; m) from the answer's and the wall's."""
+    k, w = _wall_part(last_factor, wall)
+    if w is None:
+        return answer_m * k, answer_l2 * k
+    return float(np.hypot(answer_m, w[0])), float(np.hypot(answer_l2, w[1]))
+
+
+def half_window_noise(f_halves, u_halves, f_mean, u_fe, half_samples=None, last_factor=1.0, wall=None,
+                      old_load_noise=None):
     """Sampling noise of the two residuals from the FE answers to the two half-window loads.
 
     With n1 and n2 samples in the halves (m = n1 + n2) and per-sample variance s^2, the
@@ -70,12 +87,16 @@ def half_window_noise(f_halves, u_halves, f_mean, u_fe, half_samples=None, last_
     var = s^2 / m, so std(full) = |d| sqrt(n1 n2) / m (= |d| / 2 for equal halves).
 
     * load: the change between two independent full windows has std sqrt(2) std(full);
-      its L2 size relative to ||F|| is returned.
+      with ``old_load_noise`` (N, L2: the noise of the load it is compared with, e.g. a
+      start-up chunk shorter than a window) std = sqrt(std(full)^2 + old^2). Its L2 size
+      relative to ||F|| is returned.
     * displacement: the residual u_fe - u_wall carries the noise of u_fe and that of the
-      wall, which is a relaxed average of earlier answers: var(u_wall) = w/(2 - w) var(u_fe)
-      for a constant factor w (w = the last update's factor), so the residual's noise is
-      std(u_fe) sqrt(2/(2 - w)). Returned: its largest nodal value (one realisation, the
-      max over nodes, as the residual is), relative to max |u_fe|.
+      wall, which is a relaxed average of earlier answers. With ``wall`` = (largest nodal,
+      L2) std of the wall in m, as tracked by ``relaxed_wall_noise``, the two add in
+      quadrature; without it, var(u_wall) = w/(2 - w) var(u_fe) for a constant factor w
+      (w = the last update's factor), so the residual's noise is std(u_fe) sqrt(2/(2 - w)).
+      Returned: its largest nodal value (one realisation, the max over nodes, as the
+      residual is), relative to max |u_fe|; ``answer_m`` / ``answer_l2`` are u_fe's own.
 
     The halves are long against the load's correlation time, so correlated samples are
     covered as far as the two halves are independent; a load still drifting inflates
@@ -84,15 +105,24 @@ def half_window_noise(f_halves, u_halves, f_mean, u_fe, half_samples=None, last_
     c = np.sqrt(n1 * n2) / (n1 + n2)
     u_fe = np.asarray(u_fe, float)
     d_u = np.asarray(u_halves[0]) - np.asarray(u_halves[1])
-    du = np.linalg.norm(d_u, axis=1).max(initial=0.0)
+    du = float(np.linalg.norm(d_u, axis=1).max(initial=0.0)) * c
+    du_l2 = float(np.linalg.norm(d_u)) * c
     scale_u = max(float(np.linalg.norm(u_fe, axis=1).max(initial=0.0)), 1e-300)
-    wall = np.sqrt(2.0 / (2.0 - min(max(last_factor, 0.0), 1.0)))
-    dF = float(np.linalg.norm(np.asarray(f_halves[0]) - np.asarray(f_halves[1])))
-    return Noise(float(du) * c * wall / scale_u, dF * c * np.sqrt(2.0) / max(float(np.linalg.norm(f_mean)), 1e-300),
-                 float(np.linalg.norm(d_u)) * c * wall)
+    res_m, res_l2 = _with_wall(du, du_l2, last_factor, wall)
+    dF = float(np.linalg.norm(np.asarray(f_halves[0]) - np.asarray(f_halves[1]))) * c
+    load = dF * np.sqrt(2.0) if old_load_noise is None else float(np.hypot(dF, old_load_noise))
+    return Noise(res_m / scale_u, load / max(float(np.linalg.norm(f_mean)), 1e-300), res_l2, du, du_l2, dF)
 
 
-def held_wall_noise(u_fe, u_fe_prev, f_new, f_old, last_factor=1.0):
+def relaxed_wall_noise(wall, w: float, answer_m: float, answer_l2: float):
+    """The wall's noise after the update u_wall <- (1 - w) u_wall + w u_fe: the answers of
+    independent windows add in quadrature, var' = (1 - w)^2 var + w^2 var(u_fe), for the
+    largest nodal value and the L2 size (m). A start-up chunk shorter than a window gives
+    an answer noisier than a window's, and the wall keeps part of it into iteration 1."""
+    return (float(np.hypot((1.0 - w) * wall[0], w * answer_m)), float(np.hypot((1.0 - w) * wall[1], w * answer_l2)))
+
+
+def held_wall_noise(u_fe, u_fe_prev, f_new, f_old, last_factor=1.0, wall=None):
     """The noise between windows, measured: two windows on one held wall differ by their
     sampling noise alone. The half windows of one window see only the fluctuations inside it;
     between windows the bed's contact network also rearranges (a resting bed's load field
@@ -106,9 +136,12 @@ def held_wall_noise(u_fe, u_fe_prev, f_new, f_old, last_factor=1.0):
     u_fe = np.asarray(u_fe, float)
     d = u_fe - np.asarray(u_fe_prev, float)
     scale = max(float(np.linalg.norm(u_fe, axis=1).max(initial=0.0)), 1e-300)
-    wall = np.sqrt(2.0 / (2.0 - min(max(last_factor, 0.0), 1.0)))
     one = float(np.linalg.norm(d, axis=1).max(initial=0.0)) / np.sqrt(2.0)
-    return Noise(one * wall / scale, load_change(f_new, f_old) or 0.0, float(np.linalg.norm(d)) / np.sqrt(2.0) * wall)
+    one_l2 = float(np.linalg.norm(d)) / np.sqrt(2.0)
+    res_m, res_l2 = _with_wall(one, one_l2, last_factor, wall)
+    f_new = np.asarray(f_new, float)
+    dF = float(np.linalg.norm(f_new - np.asarray(f_old, float))) / np.sqrt(2.0)
+    return Noise(res_m / scale, load_change(f_new, f_old) or 0.0, res_l2, one, one_l2, dF)
 
 
 @dataclass
@@ -116,3 +149,6 @@ class Noise:
     displacement: float  # largest nodal noise of the displacement residual / max |u_fe|
     load: float  # expected relative L2 change of the nodal forces between two windows
     residual_l2: float  # L2 size of the displacement residual's noise, m (for the accelerator)
+    answer_m: float = 0.0  # largest nodal noise of the FE answer alone, m (what an update puts into the wall)
+    answer_l2: float = 0.0  # its L2 size, m
+    load_N: float = 0.0  # L2 noise of the window's mean nodal forces alone, N

@@ -17,7 +17,7 @@ no scene iterates itself. The history keys are documented once, in ``HISTORY_KEY
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Callable, Protocol
 
 import numpy as np
@@ -41,6 +41,9 @@ HISTORY_KEYS = {
                      "load_N (L2 of the nodal-force change); a floor under the half-window noise for the rest of "
                      "the run (a resting bed's rearrangements do not average out over a longer window); None until "
                      "measured",
+    "wall_noise_m": "the largest nodal noise the wall itself carried during the window (m): the answers it was "
+                    "relaxed from, each window's or start-up chunk's noise weighted by its update factor "
+                    "(convergence.relaxed_wall_noise); 0 for the rigid wall, None where not known",
     "bounds": "what each residual was held to: its tolerance, or 2 x its noise where that is larger "
               "(a tolerance inside the noise cannot be met by iterating), and which of the two it was",
     "criteria_passed": "which criteria passed: {displacement: bool, load: bool}",
@@ -152,6 +155,10 @@ class LoopState:
     n_swaps: int
     warnings: list
     checkpointed: bool = True  # False for a state the loop has not saved yet (after start-up coupling)
+    # the wall's own noise, (largest nodal, L2) std in m, tracked through its updates
+    # (convergence.relaxed_wall_noise); None: not known (a state saved before it was tracked)
+    wall_noise: tuple | None = None
+    old_load_noise: float | None = None  # L2 noise of f_old, N (None: that of a window like this one)
 
 
 def _scale(u):
@@ -181,10 +188,12 @@ class FixedPointLoop:
         u_wall = np.zeros_like(np.asarray(self.problem.nodes, float))
         f_old, history = None, []
         last_factor = 0.0  # the rigid wall of iteration 1 carries no noise
+        wall_noise, old_load_noise = (0.0, 0.0), None
         first, u_fe_prev = 1, None
         if resume is not None:
             first, u_wall, f_old, history = resume.iteration, resume.u_wall, resume.f_old, list(resume.history)
             last_factor, self.n_swaps, self.warnings = resume.last_factor, resume.n_swaps, list(resume.warnings)
+            wall_noise, old_load_noise = resume.wall_noise, resume.old_load_noise
             relaxation.restore(self.accelerator, resume.accelerator)
             nb = history[-1].get("noise_between") if history else None
             self.between = [(nb["displacement_m"], nb["load_N"])] if nb else []  # their RMS, as one pair
@@ -192,7 +201,8 @@ class FixedPointLoop:
         for it in range(first, iters + 1):
             if self.on_checkpoint and not (resume is not None and it == first and resume.checkpointed):
                 self.on_checkpoint(LoopState(it, u_wall, f_old, history, last_factor,
-                                             relaxation.state(self.accelerator), self.n_swaps, list(self.warnings)))
+                                             relaxation.state(self.accelerator), self.n_swaps, list(self.warnings),
+                                             wall_noise=wall_noise, old_load_noise=old_load_noise))
             prog.context = f"{s.label}iteration {it}/{iters} "
             ff, steady = self._steady_window(it)
             ff, window = self._window_to_target(ff, facets)
@@ -201,10 +211,10 @@ class FixedPointLoop:
             with tm.phase("fe"):
                 sol = self.structure.solve(fn, self_weight=s.self_weight)
             u_fe = self._wall_part(sol.u)
-            noise = self._noise(ff, facets, fn, u_fe, last_factor)
+            noise = self._noise(ff, facets, fn, u_fe, last_factor, wall_noise, old_load_noise)
             if noise is not None:
                 if history and history[-1].get("wall_held") and u_fe_prev is not None:
-                    pair = convergence.held_wall_noise(u_fe, u_fe_prev, fn, f_old, last_factor)
+                    pair = convergence.held_wall_noise(u_fe, u_fe_prev, fn, f_old, last_factor, wall_noise)
                     self.between.append((pair.displacement * _scale(u_fe), pair.load * float(np.linalg.norm(fn))))
                 noise = self._with_floor(noise, u_fe, fn)
             res = convergence.residuals(u_fe, u_wall, fn, f_old, noise and noise.displacement,
@@ -213,6 +223,7 @@ class FixedPointLoop:
             entry = {"iteration": it, "residual_displacement": res.displacement, "residual_load": res.load,
                      "noise_displacement": res.noise_displacement, "noise_load": res.noise_load,
                      "noise_between": self._floor(),
+                     "wall_noise_m": None if wall_noise is None else wall_noise[0],
                      "bounds": res.bounds(s.tolerance_displacement, s.tolerance_load),
                      "criteria_passed": passed, "relaxation_factor": None,
                      "total_force_N": ff.mean.sum(axis=0), "total_force_std_N": ff.std_total,
@@ -227,6 +238,7 @@ class FixedPointLoop:
             entry.update(self.problem.observe(sol))
             history.append(entry)
             f_old, u_fe_prev = fn, u_fe
+            old_load_noise = noise.load_N if noise is not None else None
             done = s.mode == "two-way" and all(passed.values())
             last = it == iters
             # The shape is right but the load is not yet steady: another window on the same wall.
@@ -249,6 +261,8 @@ class FixedPointLoop:
                     u_next, w = (u_fe.copy(), 1.0) if it == 1 else self.accelerator.update(
                         u_wall, u_fe, noise and noise.residual_l2, noise and noise.displacement * _scale(u_fe))
                 entry["relaxation_factor"] = last_factor = w
+                wall_noise = (convergence.relaxed_wall_noise(wall_noise, w, noise.answer_m, noise.answer_l2)
+                              if noise is not None and wall_noise is not None else None)
             elif entry["wall_held"]:
                 entry["relaxation_factor"] = 0.0
             if self.on_iteration:
@@ -345,6 +359,10 @@ class FixedPointLoop:
         n = max(4, int(round(duration / s.average_time)))
         u_wall = np.zeros_like(np.asarray(self.problem.nodes, float))
         fn, log = None, []
+        # The wall leaves the start-up carrying the noise of its chunks' answers, each a mean over
+        # a chunk (a quarter window or less) and so noisier than a window's: iteration 1's criteria
+        # hold its residual to that noise, not to a window's (convergence.relaxed_wall_noise).
+        wall_noise, chunk_load_noise = (0.0, 0.0), None
         acc = (self.accelerator if self.accelerator.learns_from_startup
                else relaxation.make(s.relaxation, s.relaxation_factor))
         for k in range(1, n + 1):
@@ -359,9 +377,16 @@ class FixedPointLoop:
                 sol = self.structure.solve(fn, self_weight=s.self_weight)
                 u_fe = self._wall_part(sol.u)
                 u_next, w = (u_fe.copy(), 1.0) if k == 1 else acc.update(u_wall, u_fe, None)
+            noise = self._noise(ff, facets, fn, u_fe, 0.0, (0.0, 0.0))
+            if noise is None or wall_noise is None:
+                wall_noise = chunk_load_noise = None
+            else:
+                wall_noise = convergence.relaxed_wall_noise(wall_noise, w, noise.answer_m, noise.answer_l2)
+                chunk_load_noise = noise.load_N
             log.append({"chunk": k, "load_N": float(-ff.mean.sum(axis=0)[2]), "w_max_m": float(-sol.u[:, 2].min()),
                         "residual_displacement": convergence.displacement_residual(u_fe, u_wall),
-                        "relaxation_factor": w, "sim_time_s": self.dem.step * self.dem.scene.timestep})
+                        "relaxation_factor": w, "sim_time_s": self.dem.step * self.dem.scene.timestep,
+                        "wall_noise_m": None if wall_noise is None else wall_noise[0]})
             facets = self._move_wall(u_wall, u_next, 0)
             u_wall = u_next
         prog.begin("relax", s.relax_time)  # as after every update of the loop
@@ -369,7 +394,8 @@ class FixedPointLoop:
             self.dem.advance(s.relax_time, "relax")
         prog.end()
         state = LoopState(1, u_wall, fn, [], 1.0, relaxation.state(self.accelerator), self.n_swaps,
-                          list(self.warnings), checkpointed=False)
+                          list(self.warnings), checkpointed=False, wall_noise=wall_noise,
+                          old_load_noise=chunk_load_noise)
         return facets, state, log
 
     def _window_to_target(self, ff, facets):
@@ -413,10 +439,10 @@ class FixedPointLoop:
             return noise
         scale, norm = max(_scale(u_fe), 1e-300), max(float(np.linalg.norm(fn)), 1e-300)
         d = max(noise.displacement, floor["displacement_m"] / scale)
-        return convergence.Noise(d, max(noise.load, floor["load_N"] / norm),
-                                 noise.residual_l2 * d / max(noise.displacement, 1e-300))
+        return replace(noise, displacement=d, load=max(noise.load, floor["load_N"] / norm),
+                        residual_l2=noise.residual_l2 * d / max(noise.displacement, 1e-300))
 
-    def _noise(self, ff, facets, fn, u_fe, last_factor):
+    def _noise(self, ff, facets, fn, u_fe, last_factor, wall=None, old_load_noise=None):
         """Sampling noise of both residuals from the two half-window loads (two more
         solves with the factorised structure: cheap against a DEM window)."""
         halves = getattr(ff, "halves", None)
@@ -426,7 +452,8 @@ class FixedPointLoop:
             f_h = [self.problem.linear_nodal_forces(h, facets) for h in halves]
         with self.timers.phase("fe"):
             u_h = [self._wall_part(self.structure.solve(f, self_weight=self.s.self_weight).u) for f in f_h]
-        return convergence.half_window_noise(f_h, u_h, fn, u_fe, getattr(ff, "half_samples", None), last_factor)
+        return convergence.half_window_noise(f_h, u_h, fn, u_fe, getattr(ff, "half_samples", None), last_factor,
+                                             wall, old_load_noise)
 
     def _wall_part(self, u):
         """The part of the FE displacement the DEM wall takes (the problem says which; all of

@@ -16,6 +16,10 @@ from pathlib import Path
 
 from .results import write_summary
 
+# A multi-bed run's beds show one bed's pictures (coupler/run/beds.py): the parent names a claim
+# file here, the first bed done takes it and renders, the others skip the render (3-6 s each, on
+# the slower bed's path to the answer).
+RENDER_CLAIM_ENV = "COUPLER_RENDER_CLAIM"
 RENDER_TIMEOUT_S = 180  # the quick cases render in 2-10 s on 2 busy cores
 # Window classes tried in turn where there is no display: EGL (Mesa's software
 # rasteriser), then OSMesa.
@@ -46,6 +50,28 @@ def render_pictures(out: Path) -> tuple[list[str], float, str | None]:
     return [], time.perf_counter() - t0, why
 
 
+def claim_render(out: Path, summary: dict) -> str | None:
+    """Whether this run renders its scene: None if it does (no claim asked for, or it took the
+    claim), else the run that took it. Only a run that ended well takes the claim."""
+    claim = os.environ.get(RENDER_CLAIM_ENV)
+    if not claim:
+        return None
+    if summary.get("status") != "done":
+        return "a run that ended well"
+    try:
+        fd = os.open(claim, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
+    except FileExistsError:
+        try:
+            return Path(claim).read_text(encoding="utf-8").strip() or "another bed"
+        except OSError:
+            return "another bed"
+    except OSError:  # the claim's folder is gone: render, as a run alone would
+        return None
+    with os.fdopen(fd, "w", encoding="utf-8") as fh:
+        fh.write(str(out))
+    return None
+
+
 def _has_3d_files(out: Path) -> bool:
     return (out / "belt.xdmf").exists() or any(out.glob("belt_*.xdmf"))
 
@@ -59,7 +85,10 @@ def finish(out: Path, summary: dict, quiet: bool = False) -> list[str]:
     warnings = []
     info = {}
     steps = []
-    if _has_3d_files(out):
+    taken = claim_render(out, summary) if _has_3d_files(out) else None
+    if taken:
+        info["render"] = f"not rendered: the multi-bed run shows the pictures of {taken}"
+    elif _has_3d_files(out):
         steps.append(("pictures", lambda: render_pictures(out)))
     steps.append(("bearing-load chart", lambda: plot_bearing_loads(out)))
     for name, step in steps:

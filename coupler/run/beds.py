@@ -16,6 +16,7 @@ N) and ``combine_beds(case, out, summary)`` combines every bed found done in RES
 """
 from __future__ import annotations
 
+import contextlib
 import os
 import re
 import shutil
@@ -250,11 +251,12 @@ def run_beds(case: dict, checks: list, out, quiet: bool = False, resume: bool = 
             summary["checks"] = [*checks, said]
             if not quiet:
                 print(f"{case['case']['name']}: {said}", file=sys.stderr, flush=True)
-            run_more_beds(case, out, range(n), quiet=quiet, cores=cores, resume=resume)
-            combine_beds(case, out, summary, range(n))
-            if case["dem"].get("max_beds"):
-                n = _grow(case, out, summary, n, at_once, cores, quiet, t0)
-            _pictures_of_one_bed(out, summary)
+            with _render_once(out) as claim:
+                run_more_beds(case, out, range(n), quiet=quiet, cores=cores, resume=resume)
+                combine_beds(case, out, summary, range(n))
+                if case["dem"].get("max_beds"):
+                    n = _grow(case, out, summary, n, at_once, cores, quiet, t0)
+                _pictures_of_one_bed(out, summary, claim)
             summary["wall_time_s"] = {**(summary.get("wall_time_s") or {}), "total": time.perf_counter() - t0}
             write_summary(out, summary)
         except KeyboardInterrupt as exc:
@@ -282,17 +284,43 @@ BED_PICTURES = ("scene_oblique.png", "scene_axial.png", "deflection_longitudinal
                 "convergence.png")
 
 
-def _pictures_of_one_bed(out: Path, summary: dict) -> None:
-    """Copy the pictures of the first bed done to the top of RESULTS, and say whose they are."""
+@contextlib.contextmanager
+def _render_once(out: Path):
+    """Only the first bed done renders its scene (coupler/reports/run_report.py claim_render): the
+    claim file, named for this process, is passed to the beds in the environment and removed after."""
+    from ..reports.run_report import RENDER_CLAIM_ENV
+
+    claim = Path(out) / BEDS_DIR / f".render-claim-{os.getpid()}"
+    before = os.environ.get(RENDER_CLAIM_ENV)
+    os.environ[RENDER_CLAIM_ENV] = str(claim)
+    try:
+        yield claim
+    finally:
+        if before is None:
+            os.environ.pop(RENDER_CLAIM_ENV, None)
+        else:
+            os.environ[RENDER_CLAIM_ENV] = before
+        claim.unlink(missing_ok=True)
+
+
+def _pictures_of_one_bed(out: Path, summary: dict, claim: Path | None = None) -> None:
+    """Copy the pictures of one bed done to the top of RESULTS — the bed that rendered its scene
+    (it took ``claim``), else the first done —, and say whose they are."""
     done = [i for i, s in bed_summaries(out).items() if s.get("status") == "done"]
     if not done:
         return
-    src = bed_folder(out, done[0])
+    try:
+        rendered = Path(claim.read_text(encoding="utf-8").strip()) if claim else None
+    except OSError:
+        rendered = None
+    pick = next((i for i in done if rendered is not None and bed_folder(out, i).resolve() == rendered.resolve()),
+                done[0])
+    src = bed_folder(out, pick)
     copied = [name for name in BED_PICTURES if (src / name).is_file()]
     for name in copied:
         shutil.copy(src / name, out / name)
     if copied:
-        summary["beds"]["pictures_from"] = f"bed_{done[0]}"
+        summary["beds"]["pictures_from"] = f"bed_{pick}"
 
 
 

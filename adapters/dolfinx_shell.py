@@ -760,6 +760,39 @@ class ShellModel:
         """The linear solve for a global load vector f (dofs)."""
         return self._solve_local(f)[0]
 
+    def solve_many(self, loads, self_weight: bool = False) -> list:
+        """``solve`` for each of a list of nodal-force arrays (N, 3): one multi-right-hand-side
+        solve of the LU factor per block of loads (a window's samples through the error-bar chain,
+        coupler/statistics/uncertainty.py) where the supports are bilateral and frictionless; one
+        ``solve`` each otherwise (the contact and friction iterations are per load)."""
+        loads = list(loads)
+        # a subclass with a solve of its own (the geometrically nonlinear shell) keeps it
+        if (type(self).solve is not ShellModel.solve or self._unilateral is not None or self._friction is not None
+                or not loads):
+            return [self.solve(f, self_weight) for f in loads]
+        factor = self.ksp.getPC().getFactorMatrix()
+        out = []
+        for lo in range(0, len(loads), LIFT_BLOCK):
+            t0 = time.perf_counter()
+            F = [self.load_vector(f, self_weight) for f in loads[lo:lo + LIFT_BLOCK]]
+            if self._k0 is not None:
+                F = [f + self.forming_load() for f in F]
+            B = np.stack([self._to_local(f) for f in F], axis=1)
+            B[self.bc_dofs] = 0.0
+            t_rhs = time.perf_counter() - t0
+            t0 = time.perf_counter()
+            X = self._multi_solve(factor, B)
+            t_solve = (time.perf_counter() - t0) / len(F)
+            for j, f in enumerate(F):
+                t0 = time.perf_counter()
+                x = self._to_global(X[:, j])
+                r = self._to_local(self._k_full_mult(x) - f)  # residual in the constraint basis
+                tm = {"rhs": t_rhs / len(F), "solve": t_solve, "reactions": time.perf_counter() - t0}
+                sol = self._solution(x, r, tm)
+                sol.ties = self._tie_forces(sol, r)
+                out.append(sol)
+        return out
+
     def _solve_local(self, f: np.ndarray, prescribed=None):
         """(solution, residual K u - f in the constraint basis) for a load vector f (dofs);
         ``prescribed`` = (local constrained dofs, values): those held at the values instead of 0."""

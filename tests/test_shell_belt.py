@@ -57,3 +57,20 @@ def test_roll_lines(belt):
         assert r.axis[1] > 0
         L = np.linalg.norm(r.bearing_a - r.bearing_b)
         assert L == pytest.approx(0.315, rel=1e-9)
+
+
+def test_many_loads_at_once_give_each_load_alone(belt):
+    """solve_many (one multi-right-hand-side solve of the factor, the error bars' samples) against
+    solve, load by load: the same LU factor on the same right-hand sides, so the displacements and
+    reactions agree to round-off (1e-10 relative; seen: equal to the last bit)."""
+    bm, model, _ = belt
+    rng = np.random.default_rng(5)
+    loads = [np.column_stack([rng.normal(0, 1, len(bm.mesh.nodes)), rng.normal(0, 1, len(bm.mesh.nodes)),
+                              -rng.uniform(0, 20, len(bm.mesh.nodes))]) for _ in range(3)]
+    one = [model.solve(f, self_weight=True) for f in loads]
+    many = model.solve_many(loads, self_weight=True)
+    assert len(many) == 3
+    for a, b in zip(one, many):
+        assert np.abs(a.u - b.u).max() <= 1e-10 * np.abs(a.u).max()
+        assert np.abs(a.reactions - b.reactions).max() <= 1e-10 * np.abs(a.reactions).max()
+        assert np.abs(a.rotations - b.rotations).max() <= 1e-10 * np.abs(a.rotations).max()

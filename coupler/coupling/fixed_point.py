@@ -44,6 +44,10 @@ HISTORY_KEYS = {
     "wall_noise_m": "the largest nodal noise the wall itself carried during the window (m): the answers it was "
                     "relaxed from, each window's or start-up chunk's noise weighted by its update factor "
                     "(convergence.relaxed_wall_noise); 0 for the rigid wall, None where not known",
+    "residual_l2": "||u_fe - u_wall|| / ||u_fe|| over all nodes (relative L2): a residual spread over the belt "
+                   "against one at a single spot",
+    "noise_l2": "the L2 sampling noise of residual_l2, relative (wall noise included); None below 2 samples",
+    "residual_at_m": "undeformed position of the node where the displacement residual is largest (x, y, z)",
     "bounds": "what each residual was held to: its tolerance, or 2 x its noise where that is larger "
               "(a tolerance inside the noise cannot be met by iterating), and which of the two it was",
     "criteria_passed": "which criteria passed: {displacement: bool, load: bool}",
@@ -161,6 +165,18 @@ class LoopState:
     old_load_noise: float | None = None  # L2 noise of f_old, N (None: that of a window like this one)
 
 
+def _residual_where(u_fe, u_wall, nodes, noise) -> dict:
+    """Where the displacement residual is largest (the node's undeformed position, m) and its
+    relative L2 size with the L2 noise: a residual at one spot against one spread over the belt."""
+    r = np.linalg.norm(np.asarray(u_fe, float) - np.asarray(u_wall, float), axis=1)
+    scale = max(float(np.linalg.norm(np.asarray(u_fe, float))), 1e-300)
+    out = {"residual_l2": float(np.linalg.norm(r)) / scale,
+           "noise_l2": None if noise is None else noise.residual_l2 / scale}
+    if nodes is not None and len(r) == len(nodes):
+        out["residual_at_m"] = [float(v) for v in np.asarray(nodes, float)[int(np.argmax(r))]]
+    return out
+
+
 def _scale(u):
     return float(np.linalg.norm(np.asarray(u, float), axis=1).max(initial=0.0))
 
@@ -230,7 +246,8 @@ class FixedPointLoop:
                      "samples": ff.n_samples, "w_max_m": float(-sol.u[:, 2].min()),
                      "w_max_wall_m": float(-u_wall[:, 2].min()), "swaps": self.n_swaps,
                      "sim_time_s": dem.step * dem.scene.timestep, "steady": steady, "window": window,
-                     "u_scale_m": float(np.abs(u_fe).max())}
+                     "u_scale_m": float(np.abs(u_fe).max()),
+                     **_residual_where(u_fe, u_wall, getattr(self.problem, "nodes", None), noise)}
             if self.lost_reference is not None:
                 with tm.phase("io"):
                     entry.update(lost.count(dem.particles("check"), facets, self.lost_reference, s.radius,
@@ -376,8 +393,12 @@ class FixedPointLoop:
             with tm.phase("fe"):
                 sol = self.structure.solve(fn, self_weight=s.self_weight)
                 u_fe = self._wall_part(sol.u)
-                u_next, w = (u_fe.copy(), 1.0) if k == 1 else acc.update(u_wall, u_fe, None)
-            noise = self._noise(ff, facets, fn, u_fe, 0.0, (0.0, 0.0))
+            # the chunk's noise, its wall's included: the accelerator tells a chunk's noise from an
+            # overshoot by it, as in the loop (a damped factor cut on noise would leave the wall lagging)
+            noise = self._noise(ff, facets, fn, u_fe, 0.0, wall_noise or (0.0, 0.0))
+            with tm.phase("fe"):
+                u_next, w = (u_fe.copy(), 1.0) if k == 1 else acc.update(
+                    u_wall, u_fe, noise and noise.residual_l2, noise and noise.displacement * _scale(u_fe))
             if noise is None or wall_noise is None:
                 wall_noise = chunk_load_noise = None
             else:

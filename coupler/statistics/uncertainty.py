@@ -14,6 +14,8 @@ import numpy as np
 
 from . import statistics
 
+BLOCK = 64  # samples solved at once (their solutions are held until their outputs are read)
+
 
 def per_sample(problem, structure, forces, facets, self_weight: bool,
                outputs: Callable[[object], dict]) -> dict[str, np.ndarray]:
@@ -21,10 +23,17 @@ def per_sample(problem, structure, forces, facets, self_weight: bool,
     if getattr(forces, "samples", None) is None:
         return {}
     rows: dict[str, list] = {}
-    for f in forces.samples:
-        sol = structure.solve(problem.linear_nodal_forces(f, facets), self_weight=self_weight)
-        for k, v in outputs(sol).items():
-            rows.setdefault(k, []).append(np.asarray(v, float))
+    many = getattr(structure, "solve_many", None)
+    samples = forces.samples
+    for lo in range(0, len(samples), BLOCK):
+        loads = [problem.linear_nodal_forces(f, facets) for f in samples[lo:lo + BLOCK]]
+        # a structure that solves several loads at once (one multi-right-hand-side solve of its
+        # factor) gets them a block at a time: a block's solutions, not the window's, are held
+        sols = many(loads, self_weight=self_weight) if many else (
+            structure.solve(f, self_weight=self_weight) for f in loads)
+        for sol in sols:
+            for k, v in outputs(sol).items():
+                rows.setdefault(k, []).append(np.asarray(v, float))
     return {k: np.array(v) for k, v in rows.items()}
 
 

@@ -158,7 +158,11 @@ class LiggghtsDEM:
         stl = self._write_wall(facets)
         lines = (S.restart_header(self.scene, state.restart, self._temporary_walls)
                  + S.belt_mesh(stl, surface_velocity, S.contact_model(self.scene.material))
-                 + list(self.scene.native_commands))
+                 + list(self.scene.native_commands)
+                 # LIGGGHTS re-applies the restart's fix states to every fix of the same id made before
+                 # the first run: a wall re-imported next (the belt start of a settled bed) would keep
+                 # the contact histories the run that wrote the restart lost at that re-import
+                 + ["run 0"])
         self._belt_wall_last = not any(_MESH_WALL.match(c) for c in self.scene.native_commands)
         self._block("resume", lines)
         self._check_import(stl)

@@ -198,6 +198,31 @@ def test_a_remix_is_fixed_by_its_seed(tmp_path):
     assert a["kick_sd_m_s"] == pytest.approx(cb.REMIX_KICK * np.sqrt(9.81 * 2 * r), rel=1e-3)
 
 
+def _quick_case(tmp_path, edits):
+    """The quick case with `edits`, no VTK or plots, its library in tmp_path/beds: (folder, run(k))."""
+    text = QUICK.read_text() + "\n[output]\nvtk = false\nplots = false\n"
+    for old, new in [*edits, ("[dem]\n", f'[dem]\nbed_cache = "{tmp_path / "beds"}"\n')]:
+        assert text.count(old) == 1, old
+        text = text.replace(old, new)
+    (tmp_path / "case").mkdir()
+    (tmp_path / "case" / "case.toml").write_text(text)
+    return tmp_path / "case"
+
+
+def _run(cli, case, out):
+    res = cli(case, "--out", out, "--quiet")
+    assert res.returncode == 0, res.stderr[-3000:]
+    return json.loads((out / "summary.json").read_text())
+
+
+def _same_answer(a, b):
+    """Round-off only (see the tests' docstrings): one LIGGGHTS rank is deterministic."""
+    for key in ("bearing_loads_middle_station_N", "metrics"):
+        for name in ("Fr1a", "Fr1b", "Fr2a", "Fr2b", "Fr3a", "Fr3b", "sag_mid_span_m"):
+            if name in a[key]:
+                assert b[key][name] == pytest.approx(a[key][name], rel=1e-9, abs=1e-12), name
+
+
 def test_a_second_run_reads_its_bed_from_the_library_and_repeats_the_answer(tmp_path, cli):
     """A reduced quick case (one-way: one window after a shorter settle and belt start, no VTK or
     plots) run twice into a library of its own, then a third time after its entry was replaced by
@@ -207,35 +232,16 @@ def test_a_second_run_reads_its_bed_from_the_library_and_repeats_the_answer(tmp_
     trajectory (measured identical to the last digit), and so does a new pour of the same seed.
     1e-9 relative leaves room for round-off only; a statistical tolerance (the window's standard
     error) would not see a lost contact history, which moves the answer by about that much."""
-    edits = [('mode = "two-way"', 'mode = "one-way"'), ("settle_time = 0.5 ", "settle_time = 0.4 "),
-             ("accelerate_time = 1.0 ", "accelerate_time = 0.5 "),
-             ("[dem]\n", f'[dem]\nbed_cache = "{tmp_path / "beds"}"\n')]
-    text = QUICK.read_text() + "\n[output]\nvtk = false\nplots = false\n"
-    for old, new in edits:
-        assert text.count(old) == 1, old
-        text = text.replace(old, new)
-    (tmp_path / "case").mkdir()
-    (tmp_path / "case" / "case.toml").write_text(text)
-
-    def run(k):
-        res = cli(tmp_path / "case", "--out", tmp_path / f"run{k}", "--quiet")
-        assert res.returncode == 0, res.stderr[-3000:]
-        return json.loads((tmp_path / f"run{k}" / "summary.json").read_text())
-
-    def same_answer(a, b):
-        for key in ("bearing_loads_middle_station_N", "metrics"):
-            for name in ("Fr1a", "Fr1b", "Fr2a", "Fr2b", "Fr3a", "Fr3b", "sag_mid_span_m"):
-                if name in a[key]:
-                    assert b[key][name] == pytest.approx(a[key][name], rel=1e-9, abs=1e-12), name
-
-    summaries = [run(0), run(1)]
+    case = _quick_case(tmp_path, [('mode = "two-way"', 'mode = "one-way"'), ("settle_time = 0.5 ", "settle_time = 0.4 "),
+                                  ("accelerate_time = 1.0 ", "accelerate_time = 0.5 ")])
+    summaries = [_run(cli, case, tmp_path / "run0"), _run(cli, case, tmp_path / "run1")]
     first, second = (s["bed_library"] for s in summaries)
     assert first["bed"] == "poured" and first["stored"] and first["entry"] is None
     assert second["bed"] == "library" and second["entry"] == first["stored"] and not second["stored"]
     entry = tmp_path / "beds" / second["entry"]
     assert (entry / bl.RESTART).is_file()
     assert summaries[1]["dem"]["particles_inserted"] == summaries[0]["dem"]["particles_inserted"]
-    same_answer(*summaries)
+    _same_answer(*summaries)
     # the second run skipped the pour, the settle and the belt start (0.9 of the first's 1.15 s of DEM time)
     phases = [set(s["dem"]["timing"]["phases"]) for s in summaries]
     assert {"settle", "start-up"} <= phases[0] and not phases[1] & {"settle", "start-up"}
@@ -245,10 +251,30 @@ def test_a_second_run_reads_its_bed_from_the_library_and_repeats_the_answer(tmp_
     meta.update(restart_bytes=len(junk), restart_sha256=hashlib.sha256(junk).hexdigest())
     (entry / bl.RESTART).write_bytes(junk)
     (entry / bl.META).write_text(json.dumps(meta))
-    third = run(2)
+    third = _run(cli, case, tmp_path / "run2")
     assert third["bed_library"]["bed"] == "poured" and "could not be read" in third["bed_library"]["notes"][0]
     assert third["bed_library"]["stored"] == first["stored"] and (entry / bl.RESTART).read_bytes() != junk
-    same_answer(summaries[0], third)
+    _same_answer(summaries[0], third)
+
+
+def test_a_settled_bed_from_the_library_repeats_the_coupled_start_up(tmp_path, cli):
+    """The coupled start-up's entry is the settled bed before the belt starts; the belt start then
+    re-imports the wall, which drops the particles' wall contact histories in the run that poured.
+    LIGGGHTS re-applies a restart's fix states to every fix of the same id created before the first
+    run, so without a `run 0` after the read the re-imported belt kept the settled bed's histories
+    and the rerun departed from the first chunk on (measured on a bed of cases/auto_seed: Fr2a
+    404.80 against 397.64 N). Same tolerance as above: the same trajectory, round-off only; the
+    start-up's chunk loads are compared too (the first place the two runs could part)."""
+    case = _quick_case(tmp_path, [("max_iterations = 8", 'max_iterations = 1\nstartup = "coupled"'),
+                                  ("settle_time = 0.5 ", "settle_time = 0.4 "),
+                                  ("accelerate_time = 1.0 ", "accelerate_time = 0.5 ")])
+    first, second = _run(cli, case, tmp_path / "run0"), _run(cli, case, tmp_path / "run1")
+    assert first["bed_library"]["stage"] == cb.SETTLED and first["bed_library"]["bed"] == "poured"
+    assert second["bed_library"]["bed"] == "library" and second["bed_library"]["entry"] == first["bed_library"]["stored"]
+    assert "settle" in first["dem"]["timing"]["phases"] and "settle" not in second["dem"]["timing"]["phases"]
+    chunks = [[c["load_N"] for c in s["startup_coupling"]] for s in (first, second)]
+    assert len(chunks[0]) >= 4 and chunks[1] == pytest.approx(chunks[0], rel=1e-9)
+    _same_answer(first, second)
 
 
 def test_a_relative_library_folder_is_refused_with_its_key(tmp_path):

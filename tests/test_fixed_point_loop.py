@@ -384,13 +384,12 @@ def test_noise_between_windows_is_measured_on_a_held_wall():
 
 def test_the_start_up_wall_carries_its_chunks_noise_into_iteration_1():
     """The coupled start-up updates the wall after chunks of a quarter window: each chunk's answer
-    has four times a window's variance. The first and last chunks' answers are taken in full, those
-    between relaxed (factors 1, 0.7, 0.7, 1): the wall keeps var = v_k = (1 - w_k)^2 v_k-1 + w_k^2
-    in units of one chunk's, here 1 (the last chunk's answer). Over 600 independent start-ups (10 %
-    white noise per sample, 10 samples per chunk) the tracked wall noise (from each chunk's
-    half-chunk estimate) and the wall's actual deviation from the exact answer both match that (RMS
-    ratios within 0.75-1.33: about 3 standard errors of 600 draws); the old assumption, one
-    window's variance, is a quarter of it."""
+    has four times a window's variance, and the wall relaxed from them (factors 1, 0.7, 0.7, 0.7)
+    keeps 0.539 of it: var = v4 with v1 = 1, v_k = 0.09 v_k-1 + 0.49, in units of one chunk's.
+    Over 600 independent start-ups (10 % white noise per sample, 10 samples per chunk) the tracked
+    wall noise (from each chunk's half-chunk estimate) and the wall's actual deviation from the exact
+    answer both match that (RMS ratios within 0.75-1.33: about 3 standard errors of 600 draws); the
+    old assumption, one window's variance, is 0.25 / 0.539 of it."""
     s = LoopSettings(max_iterations=2, tolerance_displacement=1e-6, tolerance_load=1e-6, relaxation="constant",
                      relaxation_factor=0.7, average_time=0.04, sample_interval=0.001, relax_time=0.001,
                      swap_relax_time=0.0005, max_jump=1e9, radius=1.0)
@@ -400,13 +399,12 @@ def test_the_start_up_wall_carries_its_chunks_noise_into_iteration_1():
         loop = FixedPointLoop(NodeWallProblem(), SampledDem(F0, sigma, seed=seed), SpringStructure(K), s, Timers(),
                               Progress(s.work(), quiet=True))
         _, state, log = loop.startup(FakeWall(np.zeros((N, 3))), 0.04)
-        factors = [round(c["relaxation_factor"], 9) for c in log]
-        assert factors == [1.0, 0.7, 0.7, 1.0]
+        assert [round(c["relaxation_factor"], 9) for c in log] == [1.0, 0.7, 0.7, 0.7]
         tracked.append(state.wall_noise[0])
         actual.append(np.abs(state.u_wall[:, 2] - exact).max())
-    v = 0.0
-    for w in factors:
-        v = (1 - w) ** 2 * v + w ** 2
+    v = 1.0
+    for _ in range(3):
+        v = 0.09 * v + 0.49
     expected = np.sqrt(v * sigma ** 2 / 10) * np.abs(exact).max()
     rms = lambda a: float(np.sqrt(np.mean(np.square(a))))  # noqa: E731
     assert 0.75 < rms(tracked) / expected < 1.33

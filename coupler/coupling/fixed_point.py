@@ -368,8 +368,7 @@ class FixedPointLoop:
     def startup(self, facets, duration: float) -> tuple[object, LoopState, list]:
         """Couple while the bed comes up to speed: the start-up time is spent anyway, so the
         wall follows the FE answer to the load of each of its chunks (one average_time long,
-        at least four of them; those between the first and the last relaxed by the loop's
-        accelerator) instead of staying rigid. Returns the wall, the
+        at least four of them, accelerated by the loop's accelerator) instead of staying rigid. Returns the wall, the
         state the loop continues from (iteration 1 then runs on that wall) and one record per
         chunk. The chunks' loads are a transient: they only shape the wall, nothing averages them."""
         s, prog, tm = self.s, self.progress, self.timers
@@ -397,12 +396,8 @@ class FixedPointLoop:
             # the chunk's noise, its wall's included: the accelerator tells a chunk's noise from an
             # overshoot by it, as in the loop (a damped factor cut on noise would leave the wall lagging)
             noise = self._noise(ff, facets, fn, u_fe, 0.0, wall_noise or (0.0, 0.0))
-            # The first and the last chunk's answers are taken in full, the chunks between relaxed: the
-            # relaxation filters the chunks' noise but lags their transient (a bed's sag falls while the
-            # belt comes up to speed), a lag iteration 1 would measure as residual (8 beds of auto_seed:
-            # 3 of 8 needed a second iteration with the last chunk relaxed, 1 of 8 with it in full)
             with tm.phase("fe"):
-                u_next, w = (u_fe.copy(), 1.0) if k in (1, n) else acc.update(
+                u_next, w = (u_fe.copy(), 1.0) if k == 1 else acc.update(
                     u_wall, u_fe, noise and noise.residual_l2, noise and noise.displacement * _scale(u_fe))
             if noise is None or wall_noise is None:
                 wall_noise = chunk_load_noise = None

@@ -184,12 +184,16 @@ def test_launcher_command_lines():
 @pytest.mark.skipif(shutil.which("mpirun") is None, reason="needs mpirun (openmpi-bin)")
 def test_launcher_arguments_reach_mpirun(tmp_path):
     """Two ranks under mpirun with arguments of the case (a hostfile naming this machine):
-    each rank runs and the blocks come back as before."""
+    each rank runs and the blocks come back as before. Rank 0 answers a block only once rank 1
+    has written its file (as LIGGGHTS' ranks meet in every run): without that, rank 0 could end
+    the block before rank 1 had started (seen once in CI); a rank 1 that never runs leaves the
+    block unanswered and the watchdog's 20 s silence fails the test."""
     hosts = tmp_path / "hosts"
     hosts.write_text("localhost slots=2\n")
     exe = fake(tmp_path, 'echo "rank $OMPI_COMM_WORLD_RANK up" > "$PWD/rank.$OMPI_COMM_WORLD_RANK"\n'
                          'while read -r line; do case "$line" in print*) [ "$OMPI_COMM_WORLD_RANK" = 0 ] && '
-                         'echo "${line#print }" | tr -d \'"\';; esac; done\n')
+                         '{ while [ ! -e "$PWD/rank.1" ]; do sleep 0.05; done; '
+                         'echo "${line#print }" | tr -d \'"\'; };; esac; done\n')
     work = tmp_path / "run"
     proc = LiggghtsProcess(work, exe, ranks=2, silence_timeout=20.0, launcher_args=("--hostfile", str(hosts)))
     try:

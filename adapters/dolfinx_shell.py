@@ -559,9 +559,7 @@ class ShellModel:
         the active set of contact (and friction) on the condensed system, one solve with
         those displacements prescribed; ``solution.contact`` (ContactState) and
         ``solution.ties`` (TieForces); MechanismError if what lifts or slips leaves a mechanism."""
-        f = self.load_vector(nodal_forces, self_weight)
-        if self._k0 is not None:
-            f = f + self.forming_load()
+        f = self._full_load(nodal_forces, self_weight)
         if self._unilateral is not None:
             return self._solve_contact(f)
         sol, r = self._solve_local(f)
@@ -774,9 +772,7 @@ class ShellModel:
         out = []
         for lo in range(0, len(loads), LIFT_BLOCK):
             t0 = time.perf_counter()
-            F = [self.load_vector(f, self_weight) for f in loads[lo:lo + LIFT_BLOCK]]
-            if self._k0 is not None:
-                F = [f + self.forming_load() for f in F]
+            F = [self._full_load(f, self_weight) for f in loads[lo:lo + LIFT_BLOCK]]
             B = np.stack([self._to_local(f) for f in F], axis=1)
             B[self.bc_dofs] = 0.0
             t_rhs = time.perf_counter() - t0
@@ -786,12 +782,21 @@ class ShellModel:
             for j, f in enumerate(F):
                 t0 = time.perf_counter()
                 x = self._to_global(X[:, j])
-                r = self._to_local(self._k_full_mult(x) - f)  # residual in the constraint basis
-                tm = {"rhs": t_rhs / len(F), "solve": t_solve, "reactions": time.perf_counter() - t0}
-                sol = self._solution(x, r, tm)
+                r = self._residual(x, f)
+                sol = self._solution(x, r, {"rhs": t_rhs / len(F), "solve": t_solve,
+                                            "reactions": time.perf_counter() - t0})
                 sol.ties = self._tie_forces(sol, r)
                 out.append(sol)
         return out
+
+    def _full_load(self, nodal_forces, self_weight: bool) -> np.ndarray:
+        """The load vector (dofs) of a solve: the nodal forces (+ self-weight) and the forming prestress."""
+        f = self.load_vector(nodal_forces, self_weight)
+        return f + self.forming_load() if self._k0 is not None else f
+
+    def _residual(self, x: np.ndarray, f: np.ndarray) -> np.ndarray:
+        """K x - f in the constraint basis: the support reactions at the constrained dofs."""
+        return self._to_local(self._k_full_mult(x) - f)
 
     def _solve_local(self, f: np.ndarray, prescribed=None):
         """(solution, residual K u - f in the constraint basis) for a load vector f (dofs);
@@ -823,11 +828,7 @@ class ShellModel:
         x = self._to_global(self._x.getArray().copy())
         tm["solve"] = time.perf_counter() - t0
         t0 = time.perf_counter()
-        r_vec, x_vec = self.K_full.createVecLeft(), self.K_full.createVecRight()
-        x_vec.setArray(x)
-        self.K_full.mult(x_vec, r_vec)
-        r = self._to_local(r_vec.getArray() - f)  # residual in the constraint basis
-        r_vec.destroy(); x_vec.destroy()
+        r = self._residual(x, f)
         tm["reactions"] = time.perf_counter() - t0
         return x, r, tm
 

@@ -334,7 +334,9 @@ class MembraneForces:
 
 
 class Structure(Protocol):
-    """A linear structure, assembled once: nodal forces in, displacement and reactions out."""
+    """A linear structure, assembled once: nodal forces in, displacement and reactions out.
+    Optional: ``solve_many(loads, self_weight) -> list[StructureSolution]``, ``solve`` of each load
+    in one go (the error bars' per-sample solves use it where a structure has it)."""
     n_dofs: int
     timings: dict  # set-up phases, s
 

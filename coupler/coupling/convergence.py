@@ -62,20 +62,14 @@ def residuals(u_fe, u_wall, f_new, f_old, noise_u=None, noise_f=None) -> Residua
     return Residuals(displacement_residual(u_fe, u_wall), load_change(f_new, f_old), noise_u, noise_f)
 
 
-def _wall_part(last_factor, wall):
-    """How the wall's own noise enters the residual's: (factor on the answer's noise, None) from
-    the steady relaxed average of a constant factor, or (None, (max_m, l2_m)) as tracked."""
-    if wall is not None:
-        return None, wall
-    return np.sqrt(2.0 / (2.0 - min(max(last_factor, 0.0), 1.0))), None
-
-
 def _with_wall(answer_m, answer_l2, last_factor, wall):
-    """The displacement residual's noise (largest nodal, L2; m) from the answer's and the wall's."""
-    k, w = _wall_part(last_factor, wall)
-    if w is None:
-        return answer_m * k, answer_l2 * k
-    return float(np.hypot(answer_m, w[0])), float(np.hypot(answer_l2, w[1]))
+    """The displacement residual's noise (largest nodal, L2; m) from the answer's and the wall's:
+    ``wall`` = (largest nodal, L2) as tracked adds in quadrature; without it the wall is taken as
+    the steady relaxed average of a constant factor (var = w / (2 - w) of an answer's)."""
+    if wall is not None:
+        return float(np.hypot(answer_m, wall[0])), float(np.hypot(answer_l2, wall[1]))
+    k = np.sqrt(2.0 / (2.0 - min(max(last_factor, 0.0), 1.0)))
+    return answer_m * k, answer_l2 * k
 
 
 def half_window_noise(f_halves, u_halves, f_mean, u_fe, half_samples=None, last_factor=1.0, wall=None,

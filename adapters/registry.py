@@ -36,6 +36,17 @@ def make_structure(name: str, mesh, section, supports, **options):
     return _load(STRUCTURE_ENGINES, name, "structure")(mesh, section, supports, **options)
 
 
+def load_libraries(structure: str = "dolfinx_shell") -> None:
+    """Import a structure engine's libraries now. DOLFINx loads PETSc, which replaces the handlers of
+    SIGPIPE, SIGHUP, SIGSEGV, SIGFPE, SIGBUS and SIGILL with its own (an MPI_Abort): a process that
+    owns its signals sets them after this (coupler/run/stop_signals.py). A missing engine is said
+    where the run needs it, not here."""
+    try:
+        _load(STRUCTURE_ENGINES, structure, "structure")
+    except EngineError:
+        pass
+
+
 def dem_preflight(name: str, executable: str, ranks: int, where: str, launcher: str = "mpirun") -> None:
     """Raise EngineError when the DEM engine could not start (binary, mpirun missing)."""
     import shutil

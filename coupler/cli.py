@@ -18,8 +18,10 @@ os.environ.setdefault("OMPI_MCA_ess_singleton_isolated", "1")
 
 from . import __version__
 from .errors import EngineError, UserError
+from .run import stop_signals
 from .run.stop_signals import STOP_SIGNALS, Terminated
 from .run.stop_signals import on_signal as _on_signal
+from .run.watched import die_with_watcher, supervised
 
 HELP = """\
 Coupled DEM (LIGGGHTS) / FE shell (DOLFINx) simulation of conveyor belts.
@@ -53,6 +55,28 @@ def _parser():
 
 
 
+NOT_RUNS = ("study", "calibrate", "check", "keys")  # the commands that run no case
+
+
+def entry() -> int:
+    """``python -m coupler``: a case run is done by a watched child (coupler/run/supervisor.py),
+    which owns its signals once the engines' libraries are loaded; every other command runs here."""
+    argv = sys.argv[1:]
+    if argv[:1] and argv[0] in NOT_RUNS or any(a in ("-h", "--help", "--version") for a in argv):
+        return main(argv)
+    try:
+        args = _parser().parse_args(argv)
+    except SystemExit as exc:  # argparse said what is wrong
+        return int(exc.code or 0)
+    if not supervised():
+        from .run.supervisor import supervise
+
+        return supervise(argv, Path(args.out) if args.out else Path(args.case_dir) / "results")
+    die_with_watcher()
+    stop_signals.own_signals()
+    return main(argv)
+
+
 def main(argv=None) -> int:
     import signal
 
@@ -79,6 +103,7 @@ def main(argv=None) -> int:
             raise UserError("--resume continues a stopped run and --fresh discards it: give one of them")
         from .run.runner import run_case
 
+        stop_signals.reset()
         previous = {name: signal.signal(getattr(signal, name), _on_signal) for name in STOP_SIGNALS}  # while a run is on
         summary = run_case(Path(args.case_dir), Path(args.out) if args.out else None, quiet=args.quiet,
                            resume=args.resume, fresh=args.fresh)

@@ -2,6 +2,8 @@
 itself, and the quadratic surface mesh read back as a ShellMesh."""
 from __future__ import annotations
 
+import signal
+import threading
 from contextlib import contextmanager
 
 import numpy as np
@@ -11,33 +13,63 @@ from .shell_mesh import NODES_PER_CELL, CellBlock, ShellMesh
 GMSH_TYPES = {9: "triangle6", 16: "quad8", 10: "quad9"}
 
 
-def _initialized(gmsh) -> bool:
-    # gmsh < 4.9 (Debian 12 ships 4.8) has no isInitialized(); there model.list()
-    # raises until initialize() has run.
-    if hasattr(gmsh, "isInitialized"):
-        return bool(gmsh.isInitialized())
-    try:
-        return len(gmsh.model.list()) > 0
-    except Exception:
-        return False
+# How many gmsh_model blocks are open in this process. gmsh < 4.9 (Debian 12 ships 4.8) has no
+# isInitialized(), and no API call may stand in for it: called before initialize() (or after
+# finalize()) an API function reports "not initialized" through Msg::Error, which reads the
+# option General.AbortOnError from a context whose options are not set yet and calls exit(1)
+# when that memory happens to hold 4 ("exit on error"): a silent exit 1 of the whole process,
+# seen in about 1 coupler run in 30 on a busy machine (docs/robustness.md).
+_open = 0
+
+
+def _initialized_elsewhere(gmsh) -> bool:
+    """gmsh initialised by someone else (a test's own session): gmsh >= 4.9 can tell; 4.8 cannot
+    be asked safely, so there it counts as not initialised."""
+    return bool(gmsh.isInitialized()) if hasattr(gmsh, "isInitialized") else False
+
+
+def _sigint():
+    """SIGINT's handler now (None outside the main thread, where it cannot be set)."""
+    return signal.getsignal(signal.SIGINT) if threading.current_thread() is threading.main_thread() else None
+
+
+def _restore_sigint(handler) -> None:
+    if handler is not None:
+        signal.signal(signal.SIGINT, handler)
+
+
+def load_gmsh():
+    """gmsh's Python module, imported with SIGINT left as it was: `import gmsh` (4.8) sets SIGINT
+    to SIG_DFL, so a Ctrl-C would kill the process outright, without its clean-up or record."""
+    before = _sigint()
+    import gmsh
+
+    _restore_sigint(before)
+    return gmsh
 
 
 @contextmanager
 def gmsh_model(name: str):
-    """A fresh, silent gmsh model; gmsh is finalised afterwards if this opened it."""
-    import gmsh
-
-    started = _initialized(gmsh)
+    """A fresh, silent gmsh model; gmsh is finalised afterwards if this opened it. SIGINT keeps its
+    handler: gmsh's initialize (4.11+) and finalize (every version) set it to what gmsh saw first."""
+    global _open
+    before = _sigint()
+    gmsh = load_gmsh()
+    started = _open > 0 or _initialized_elsewhere(gmsh)
     if not started:
         gmsh.initialize(["-noenv"])
+        _restore_sigint(before)
+    _open += 1
     try:
         gmsh.option.setNumber("General.Terminal", 0)
         gmsh.model.add(name)
         yield gmsh
         gmsh.model.remove()
     finally:
+        _open -= 1
         if not started:
             gmsh.finalize()
+            _restore_sigint(before)
 
 
 def surface_mesh(gmsh, expected: tuple[str, ...], drop_unused: bool = False) -> ShellMesh:

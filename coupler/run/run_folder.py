@@ -19,6 +19,7 @@ from pathlib import Path
 
 from ..errors import UserError
 from ..reports.results import write_summary
+from .watched import watcher_pid
 
 LOCK = ".coupler.lock"
 # Python's own trace of a fatal signal in the run's process (faulthandler: SIGSEGV, SIGABRT,
@@ -61,7 +62,9 @@ class RunFolder:
                             "one its own folder with --out.") from None
         self._fh.seek(0)
         self._fh.truncate()
-        self._fh.write(f"pid {os.getpid()} on {socket.gethostname()}, started {time.strftime('%Y-%m-%dT%H:%M:%S%z')}\n")
+        pid = watcher_pid()  # the pid the user started: the watcher's (coupler/run/supervisor.py)
+        self._fh.write(f"pid {pid} on {socket.gethostname()}, started {time.strftime('%Y-%m-%dT%H:%M:%S%z')}"
+                       + (f", worker pid {os.getpid()}" if pid != os.getpid() else "") + "\n")
         self._fh.flush()
         if self.resume:
             self._check_resumable()
@@ -116,13 +119,15 @@ class RunFolder:
         return False
 
 
-def record_dead_run(out, how: str | None = None) -> str | None:
+def record_dead_run(out, how: str | None = None, last_words: str = "", watched: bool = False) -> str | None:
     """A run whose process died where Python could not write its summary (SIGKILL, the kernel's
     out-of-memory killer, PETSc's MPI_Abort, a segfault in gmsh or DOLFINx) leaves summary.json
     at 'running' while nobody holds the folder's lock (the kernel releases a flock however its
     holder ends). Such a run is recorded as 'crashed' here, with the pid its lock names and what is
-    known of its end (``how``: its exit status, when the caller saw it; else unknown). Returns the
-    one line to tell the user, or None when there is no dead run (or the folder is not writable)."""
+    known of its end (``how``: its exit status, when the caller saw it; else unknown;
+    ``last_words``: the tail of its stderr; ``watched``: the caller is the run's own watcher,
+    coupler/run/supervisor.py, recording at the moment of death). Returns the one line to tell
+    the user, or None when there is no dead run (or the folder is not writable)."""
     out = Path(out)
     path = out / "summary.json"
     if _status(path) != "running":
@@ -146,9 +151,14 @@ def record_dead_run(out, how: str | None = None) -> str | None:
             end = how or (fatal.removeprefix("Fatal Python error: ") if fatal else
                           "its signal or exit code is unknown")
             summary["status"] = "crashed"
+            found = (f"Recorded by the run's watcher as it ended, at {now}." if watched else
+                     f"summary.json still said 'running' and no process held {out / LOCK}. Found and recorded "
+                     f"at {now}.")
             summary["error"] = (f"the run ({who}) ended without writing a record ({end}): killed (SIGKILL, out "
-                                "of memory) or crashed below Python (PETSc, gmsh, MPI, a segfault); summary.json "
-                                f"still said 'running' and no process held {out / LOCK}. Found and recorded at {now}.")
+                                f"of memory) or crashed below Python (PETSc, gmsh, MPI, a segfault). {found}")
+            summary["ended"] = {"how": end, "recorded_by": "watcher" if watched else "a later command", "at": now}
+            if last_words:
+                summary["stderr_tail"] = last_words[-8000:]
             if trace:
                 summary["fault_trace"] = trace[-8000:]  # Python's trace of the fatal signal (faulthandler)
             write_summary(out, summary)

@@ -36,6 +36,8 @@ Coupled DEM (LIGGGHTS) / FE shell (DOLFINx) simulation of conveyor belts.
   coupler study STUDY_DIR [--dry-run] [--executor local|slurm] [--cores N] [--task ID]
                                            run a study (STUDY_DIR/study.toml): a case swept over keys
   coupler study collect STUDY_DIR          gather a study's runs into study.csv, charts, study.html
+  coupler beds [list|clear] [--root DIR] [--family KEY] [--seed N]
+                                           list the bed library's entries (sizes, what made them) or remove them
 """
 
 
@@ -55,7 +57,7 @@ def _parser():
 
 
 
-NOT_RUNS = ("study", "calibrate", "check", "keys")  # the commands that run no case
+NOT_RUNS = ("study", "calibrate", "check", "keys", "beds")  # the commands that run no case
 
 
 def entry() -> int:
@@ -82,8 +84,9 @@ def main(argv=None) -> int:
 
     argv = sys.argv[1:] if argv is None else list(argv)
     study = argv[:1] == ["study"]  # its own arguments (coupler/study/command.py)
-    args = None if study else (argparse.Namespace(case_dir="calibrate") if argv[:1] == ["calibrate"]
-                               else _parser().parse_args(argv))
+    beds = argv[:1] == ["beds"]  # its own arguments (coupler/run/bed_command.py)
+    args = None if study or beds else (argparse.Namespace(case_dir="calibrate") if argv[:1] == ["calibrate"]
+                                       else _parser().parse_args(argv))
     previous = None
     try:
         _refuse_mpi_world(argv)
@@ -91,6 +94,10 @@ def main(argv=None) -> int:
             from .study.command import main as run_study
 
             return run_study(argv[1:])
+        if beds:
+            from .run.bed_command import main as run_beds
+
+            return run_beds(argv[1:])
         if args.case_dir == "calibrate":
             return _calibrate(argv[1:])
         if args.case_dir == "check":

@@ -29,6 +29,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import math
+import os
 import shutil
 from pathlib import Path
 
@@ -36,8 +37,9 @@ import numpy as np
 
 from adapters.interfaces import G, DemCheckpoint
 
+from ..case.data import derived
 from ..case.sections import is_prime
-from ..run.bed_library import ENV, OFF, BedLibrary, resolve_root
+from ..run.bed_library import ENV, OFF, BedLibrary, resolve_limit, resolve_root
 
 BELT_STARTED, SETTLED = "belt-started", "settled"
 REMIX_WARNING = ("this bed is a re-mixed copy of another seed's bed (dem.bed_library = 'remix'), measured NOT "
@@ -84,6 +86,21 @@ def description(case, scene, wall, stage: str, engine_version) -> dict:
     return out
 
 
+def engine_build(case) -> dict:
+    """The engine binary the run starts (dem.executable resolved): its real path, size and mtime.
+    The version is in the description already; another build of the same version (other compiler
+    flags, a patched contact model) may read or continue a restart differently, so its beds miss."""
+    exe = shutil.which(derived(case).executable)
+    if exe is None:
+        return {"executable": None}
+    real = os.path.realpath(exe)
+    try:
+        st = os.stat(real)
+    except OSError:
+        return {"executable": real}
+    return {"executable": real, "bytes": st.st_size, "mtime_ns": st.st_mtime_ns}
+
+
 def remix_plan(seed: int, scene) -> dict:
     """The re-mix of a bed for ``seed``: its shift (m) and the kicks' sd (m/s) and seeds, all drawn
     from the seed (the same seed, the same re-mix)."""
@@ -113,7 +130,9 @@ class BedSource:
         root = None if self.mode == OFF else resolve_root(d["bed_cache"])
         self.off_by = ("dem.bed_library" if self.mode == OFF else "dem.bed_cache" if d["bed_cache"] is not None
                        else f"{ENV}=off")
-        self.lib = BedLibrary(root, description(case, scene, wall, self.stage, engine_version)) if root else None
+        self.case_name = case["case"]["name"]  # for `coupler beds`: which case made an entry (not part of its key)
+        self.lib = BedLibrary(root, description(case, scene, wall, self.stage, engine_version), engine_build(case),
+                              resolve_limit(d.get("bed_cache_limit"))) if root else None
         self.entry = self.parent = None
         self.kept = self.stored = None  # (restart kept aside, its info) / the entry's name, False: not written
         if self.lib is not None:
@@ -178,7 +197,7 @@ class BedSource:
         if self.kept is not None and self.stored is None:
             aside, info = self.kept
             info = {**info, "made_by": "pour" if self.parent is None else f"remix of {self.parent.name}",
-                    "stage": self.stage, "engine_version": engine_version}
+                    "stage": self.stage, "engine_version": engine_version, "case": self.case_name}
             got = self.lib.store(self.seed, aside, info)
             self.stored = got.name if got else False
             Path(aside).unlink(missing_ok=True)

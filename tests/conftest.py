@@ -78,3 +78,48 @@ def pytest_collection_modifyitems(config, items):
             item.add_marker(pytest.mark.xdist_group(group))
     rank = {name: i for i, name in enumerate(LONGEST_FIRST)}
     items.sort(key=lambda it: rank.get(it.path.name, len(rank)))  # stable: the order within a module stays
+
+
+def killed_and_resumed(case_dir, out, until, timeout=600):
+    """A power cut in the middle of a run: SIGKILL to the coupler and everything it started once
+    its newest checkpoint satisfies ``until(checkpoint dict)`` (plus a second, into that
+    iteration's window); then a plain rerun must refuse to wipe it and ``--resume`` finish it.
+    Returns the resumed run's summary.json."""
+    import json
+    import pickle
+    import signal
+    import time
+
+    from adapters.liggghts_process import _descendants
+
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    p = subprocess.Popen([sys.executable, "-m", "coupler", str(case_dir), "--out", str(out), "--quiet"], env=env,
+                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    state, t0 = Path(out) / "dem" / "checkpoint.pkl", time.time()
+
+    def reached():
+        try:
+            return until(pickle.loads(state.read_bytes()))
+        except (OSError, EOFError, pickle.UnpicklingError, KeyError, AttributeError):
+            return False
+
+    while not reached() and p.poll() is None and time.time() - t0 < timeout:
+        time.sleep(0.1)
+    assert reached(), f"the run ended (exit {p.poll()}) or timed out before its checkpoint was reached"
+    time.sleep(1.0)
+    victims = [p.pid, *_descendants(p.pid)]
+    for pid in victims:
+        try:
+            os.kill(pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+    p.wait(timeout=30)
+    time.sleep(0.5)
+    assert json.loads((Path(out) / "summary.json").read_text())["status"] == "running"  # what SIGKILL leaves
+    res = run_cli(case_dir, "--out", out, "--quiet")
+    assert res.returncode == 2 and "--resume" in res.stderr, res.stderr
+    res = run_cli(case_dir, "--out", out, "--quiet", "--resume", timeout=timeout)
+    assert res.returncode == 0, res.stderr[-3000:]
+    assert not [q for q in victims if os.path.exists(f"/proc/{q}") and "zombie" not in
+                open(f"/proc/{q}/status").read().lower()]
+    return json.loads((Path(out) / "summary.json").read_text())

@@ -64,3 +64,24 @@ def test_broken_dem_input_keeps_results(tmp_path, cli):
     assert s["status"] == "failed" and "no/such/style" in s["error"]
     assert (out / "dem" / "inputs" / "001_setup.in").exists()
     assert list((out / "dem").glob("belt_000.stl"))
+
+
+def test_a_killed_plate_run_resumes_in_its_second_element_type(run, tmp_path):
+    """SIGKILL in the last iteration of the second element type (the first is done and its entry
+    and deflection line live only in the checkpoint and the summary); --resume goes on in that
+    type on its checkpointed wall. One serial LIGGGHTS rank repeats its trajectory from the
+    restart, so round-off only (1e-9)."""
+    from conftest import killed_and_resumed
+
+    _, ref, _ = run
+    types = list(ref["element_types"])
+    last = ref["element_types"][types[-1]]["iterations"]
+    s = killed_and_resumed(CASE, tmp_path / "results", lambda d: d["scene"]["type_index"] == len(types) - 1
+                           and d["loop"].iteration >= last)
+    assert s["status"] == "done" and s["resumed"][-1]["from_iteration"] == last
+    assert list(s["element_types"]) == types
+    for k, v in ref["metrics"].items():
+        assert s["metrics"][k] == pytest.approx(v, rel=1e-9), k
+    for ct in types:
+        assert s["element_types"][ct]["w_max_dem_m"] == pytest.approx(ref["element_types"][ct]["w_max_dem_m"], rel=1e-9)
+    assert all((tmp_path / "results" / f"deflection_{ct}.csv").is_file() for ct in types)  # the first type's, kept

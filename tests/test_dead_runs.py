@@ -124,16 +124,17 @@ def test_the_study_collector_and_state_record_a_dead_run(tmp_path, capsys):
 
 def test_a_run_killed_with_sigkill_is_recorded_by_the_next_call(tmp_path):
     """A real run (the quick plate case) killed with SIGKILL once its DEM is running: the next
-    call on its folder (--resume, refused for this kind) records it as 'crashed' first, and the
+    call on its folder (a plain rerun, which then refuses to wipe the resumable run) records it as
+    'crashed' first, and the
     LIGGGHTS it had started did not outlive it."""
     out = tmp_path / "results"
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     said = open(tmp_path / "run.log", "w")
     proc = subprocess.Popen([sys.executable, "-m", "coupler", str(PLATE), "--out", str(out), "--quiet"],
                             env=env, stdout=said, stderr=subprocess.STDOUT)
-    log = out / "dem" / "log.liggghts"
+    state = out / "dem" / "checkpoint.pkl"  # its first checkpoint: the DEM has settled, a run to resume
     t0 = time.monotonic()
-    while not (log.is_file() and log.stat().st_size > 0) and proc.poll() is None and time.monotonic() - t0 < 50:
+    while not state.is_file() and proc.poll() is None and time.monotonic() - t0 < 120:
         time.sleep(0.2)
     assert proc.poll() is None, "the run ended before its DEM started: " + (tmp_path / "run.log").read_text()[-2000:]
     engine = [int(p) for p in subprocess.run(["pgrep", "-P", str(proc.pid)], capture_output=True,
@@ -142,9 +143,9 @@ def test_a_run_killed_with_sigkill_is_recorded_by_the_next_call(tmp_path):
     proc.wait()
     said.close()
     assert status(out)["status"] == "running"
-    res = subprocess.run([sys.executable, "-m", "coupler", str(PLATE), "--out", str(out), "--resume"],
+    res = subprocess.run([sys.executable, "-m", "coupler", str(PLATE), "--out", str(out)],
                          capture_output=True, text=True, env=env, timeout=120)
-    assert res.returncode == 2 and "cannot be resumed" in res.stderr, res.stderr
+    assert res.returncode == 2 and "add --resume to continue it" in res.stderr, res.stderr
     assert f"note: the earlier run in {out} (pid {proc.pid} on" in res.stderr
     s = status(out)
     assert s["status"] == "crashed" and f"pid {proc.pid}" in s["error"]

@@ -363,3 +363,21 @@ def test_independent_beds_of_the_pipe_combine_into_its_tables(tmp_path, cli):
         assert float(r["loaded_se [N]"]) == pytest.approx(o["se"], rel=1e-8, abs=1e-9)
     assert "independent beds: 2 combined" in (out / "pipe.txt").read_text()
     assert "metrics.sag_mid_m" in outs and "metrics.twist_hold_moment_Nm" in outs
+
+
+def test_a_killed_pipe_run_resumes_to_the_uninterrupted_numbers(quick_pipe, tmp_path):
+    """A power cut (SIGKILL to the coupler and its LIGGGHTS) in the last iteration of the
+    uninterrupted run; --resume continues from that iteration's checkpoint. One serial LIGGGHTS
+    rank continued from its restart repeats the trajectory (measured identical to the last digit),
+    so the tolerance is round-off (1e-9 relative), not the window's standard error."""
+    from conftest import killed_and_resumed
+
+    _, ref = quick_pipe
+    last = ref["iterations"]
+    s = killed_and_resumed(QUICK, tmp_path / "results", lambda d: d["loop"].iteration >= last)
+    assert s["status"] == "done" and s["resumed"][-1]["from_iteration"] == last
+    assert [h["iteration"] for h in s["history"]] == list(range(1, last + 1)) and s["ended_by"] == ref["ended_by"]
+    for k in ("vertical_roll_load_per_pitch_N", "sag_mid_m", "ovality_mid", "twist_hold_moment_Nm"):
+        assert s["metrics"][k] == pytest.approx(ref["metrics"][k], rel=1e-9), k
+    assert s["metrics"]["roll_contact_N"] == pytest.approx(ref["metrics"]["roll_contact_N"], rel=1e-9)
+    assert s["dem"]["particles_at_start"] == ref["dem"]["particles_at_start"]

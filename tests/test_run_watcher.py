@@ -160,3 +160,43 @@ def test_how_a_child_ended_is_named(code, name):
     from coupler.run.supervisor import how_it_ended
 
     assert how_it_ended(code) == name
+
+
+@pytest.mark.skipif(os.geteuid() != 0, reason="mounting a small file system needs root (CI runs as root)")
+def test_a_full_disk_ends_failed_in_the_space_the_run_kept(tmp_path):
+    """A 1.5 MB file system: the pipe's quick case fills it within seconds. The run kept 256 kB for
+    its last record (coupler/run/run_folder.py RESERVE), so summary.json says 'failed' and why;
+    without the reserve it stayed at 'running' (checked by setting RESERVE_BYTES to 0)."""
+    disk = tmp_path / "disk"
+    disk.mkdir()
+    subprocess.run(["mount", "-t", "tmpfs", "-o", "size=1500k", "tmpfs", str(disk)], check=True)
+    try:
+        out = disk / "out"
+        env = dict(os.environ, PYTHONPATH=str(ROOT))
+        res = subprocess.run([sys.executable, "-m", "coupler", str(ROOT / "cases" / "pipe_quick"), "--out", str(out),
+                              "--quiet"], capture_output=True, text=True, env=env, timeout=600)
+        assert res.returncode == 2 and "the disk is full" in res.stderr and "Traceback" not in res.stderr, res.stderr
+        s = json.loads((out / "summary.json").read_text())
+        assert s["status"] == "failed" and "disk is full" in s["error"]
+        assert not (out / ".coupler.reserve").exists()
+    finally:
+        subprocess.run(["umount", str(disk)], check=True)
+
+
+def test_a_second_run_into_a_live_run_s_folder_is_told_another_run_is_writing(tmp_path, cli):
+    """A live run's summary says 'running': the second run must not be told that run 'stopped'
+    and may be discarded with --fresh (the lock then refused both, but the first words were wrong)."""
+    import fcntl
+
+    out = tmp_path / "results"
+    out.mkdir()
+    (out / "summary.json").write_text(json.dumps({"status": "running"}))
+    with open(out / ".coupler.lock", "a+") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        fh.write("pid 12345 on host\n")
+        fh.flush()
+        for extra in ((), ("--fresh",), ("--resume",)):
+            res = cli(QUICK.parent, "--out", out, "--quiet", *extra)
+            assert res.returncode == 2 and res.stderr.startswith("error: another run (pid 12345 on host) is writing"), \
+                res.stderr
+    assert json.loads((out / "summary.json").read_text())["status"] == "running"  # nobody recorded a live run

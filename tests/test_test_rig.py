@@ -112,3 +112,19 @@ def test_calibrate_with_noise_brackets_the_truth(rig, tmp_path):
         lo, hi = res["parameters"][k]["ci95"]
         assert lo < v < hi, (k, lo, hi, res)
     assert isinstance(res["separable"], bool) and "verdict" in res
+
+
+def test_a_killed_rig_run_resumes_to_the_uninterrupted_numbers(rig, tmp_path):
+    """As the pipe's (tests/test_pipe_scene.py): SIGKILL in the last iteration, --resume; one serial
+    LIGGGHTS rank repeats its trajectory from the restart, so round-off only (1e-9)."""
+    from conftest import killed_and_resumed
+
+    _, ref = rig
+    last = ref["iterations"]
+    s = killed_and_resumed(CASE, tmp_path / "results", lambda d: d["loop"].iteration >= last)
+    assert s["status"] == "done" and s["resumed"][-1]["from_iteration"] == last
+    assert [h["iteration"] for h in s["history"]] == list(range(1, last + 1)) and s["ended_by"] == ref["ended_by"]
+    assert s["history"][-1]["sag_max_m"] == pytest.approx(ref["history"][-1]["sag_max_m"], rel=1e-9)
+    for k, v in ref["metrics"].items():
+        if isinstance(v, float):
+            assert s["metrics"][k] == pytest.approx(v, rel=1e-9, abs=1e-12), k

@@ -163,6 +163,12 @@ class LoopState:
     # (convergence.relaxed_wall_noise); None: not known (a state saved before it was tracked)
     wall_noise: tuple | None = None
     old_load_noise: float | None = None  # L2 noise of f_old, N (None: that of a window like this one)
+    # what the noise between windows is measured from: the last FE answer (a held wall's pair needs
+    # it), the (displacement_m, load_N) pairs so far, whether a wall was held to probe it (None in a
+    # state saved before they were kept: the pairs are then the history's RMS, one pair)
+    u_fe_prev: np.ndarray | None = None
+    between: list | None = None
+    probed: bool | None = None
 
 
 def _residual_where(u_fe, u_wall, nodes, noise) -> dict:
@@ -211,14 +217,19 @@ class FixedPointLoop:
             last_factor, self.n_swaps, self.warnings = resume.last_factor, resume.n_swaps, list(resume.warnings)
             wall_noise, old_load_noise = resume.wall_noise, resume.old_load_noise
             relaxation.restore(self.accelerator, resume.accelerator)
-            nb = history[-1].get("noise_between") if history else None
-            self.between = [(nb["displacement_m"], nb["load_N"])] if nb else []  # their RMS, as one pair
-            self._probed = bool(self.between)
+            u_fe_prev = resume.u_fe_prev
+            if resume.between is not None:
+                self.between, self._probed = list(resume.between), bool(resume.probed)
+            else:
+                nb = history[-1].get("noise_between") if history else None
+                self.between = [(nb["displacement_m"], nb["load_N"])] if nb else []  # their RMS, as one pair
+                self._probed = bool(self.between)
         for it in range(first, iters + 1):
             if self.on_checkpoint and not (resume is not None and it == first and resume.checkpointed):
                 self.on_checkpoint(LoopState(it, u_wall, f_old, history, last_factor,
                                              relaxation.state(self.accelerator), self.n_swaps, list(self.warnings),
-                                             wall_noise=wall_noise, old_load_noise=old_load_noise))
+                                             wall_noise=wall_noise, old_load_noise=old_load_noise,
+                                             u_fe_prev=u_fe_prev, between=list(self.between), probed=self._probed))
             prog.context = f"{s.label}iteration {it}/{iters} "
             ff, steady = self._steady_window(it)
             ff, window = self._window_to_target(ff, facets)

@@ -22,6 +22,10 @@ from ..reports.results import write_summary
 from .watched import watcher_pid
 
 LOCK = ".coupler.lock"
+# Space kept for the run's last record: on a full disk the final summary.json (status 'failed',
+# the error) is written after this file is removed (release_reserve). 256 kB holds a summary with
+# its history many times over.
+RESERVE, RESERVE_BYTES = ".coupler.reserve", 256 * 1024
 # Python's own trace of a fatal signal in the run's process (faulthandler: SIGSEGV, SIGABRT,
 # SIGBUS, SIGFPE, SIGILL), written while the run holds the folder; removed when it stays empty.
 FAULT_TRACE = "fault_trace.txt"
@@ -56,10 +60,9 @@ class RunFolder:
             fcntl.flock(self._fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             self._fh.seek(0)
-            who = self._fh.read().strip() or "another process"
+            who = self._fh.read().strip()
             self._fh.close()
-            raise UserError(f"another run ({who}) is writing into {self.out}; wait for it to end, or give this "
-                            "one its own folder with --out.") from None
+            raise live_run_error(self.out, who) from None
         self._fh.seek(0)
         self._fh.truncate()
         pid = watcher_pid()  # the pid the user started: the watcher's (coupler/run/supervisor.py)
@@ -72,7 +75,23 @@ class RunFolder:
                 shutil.rmtree(self.out / "dem" / sub, ignore_errors=True)
         else:
             self._clean()
+        self._reserve()
         return self
+
+    def _reserve(self):
+        """Keep RESERVE_BYTES for the last record; a folder without that much free space is refused
+        before anything runs (the run could not even say how it ended)."""
+        try:
+            with open(self.out / RESERVE, "wb") as fh:
+                fh.write(b"\0" * RESERVE_BYTES)
+                fh.flush()
+                os.fsync(fh.fileno())
+        except OSError as exc:
+            release_reserve(self.out)
+            self.__exit__()
+            raise UserError(f"the results folder {self.out} has no room for a run ({exc.strerror}: not even the "
+                            f"{RESERVE_BYTES // 1024} kB kept for its final record); free space or give --out "
+                            "another place.") from None
 
     def _check_resumable(self):
         import json
@@ -93,6 +112,7 @@ class RunFolder:
     def _clean(self):
         """Remove what an earlier run left: the engines' working areas and the result files;
         a folder holding anything else is not a results folder and is refused."""
+        release_reserve(self.out)  # a dead run's
         entries = [p for p in self.out.iterdir() if p.name != LOCK]
         if entries and not (self.out / "summary.json").is_file():
             raise UserError(f"the results folder {self.out} is not empty and holds no earlier run's results "
@@ -113,10 +133,47 @@ class RunFolder:
                 p.unlink()
 
     def __exit__(self, *exc):
+        release_reserve(self.out)
         if self._fh:
             fcntl.flock(self._fh, fcntl.LOCK_UN)
             self._fh.close()
         return False
+
+
+def live_run_error(out, who: str = "") -> UserError:
+    return UserError(f"another run ({who or 'another process'}) is writing into {out}; wait for it to end, or "
+                     "give this one its own folder with --out.")
+
+
+def refuse_live_run(out) -> None:
+    """Said first, before anything about the folder's earlier run (which is this live one)."""
+    try:
+        with open(Path(out) / LOCK, "a+") as fh:
+            try:
+                fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                fh.seek(0)
+                raise live_run_error(out, fh.read().strip()) from None
+            fcntl.flock(fh, fcntl.LOCK_UN)
+    except OSError:
+        return  # no folder yet, or not writable: RunFolder says so
+
+
+def release_reserve(out) -> None:
+    """Give the space kept for the last record back (the run ends, or the disk is full)."""
+    try:
+        (Path(out) / RESERVE).unlink()
+    except OSError:
+        pass
+
+
+def write_final(out, summary) -> None:
+    """The run's last record: on a full disk, written in the space the run kept for it."""
+    try:
+        write_summary(out, summary)
+    except OSError:
+        release_reserve(out)
+        write_summary(out, summary)
 
 
 def record_dead_run(out, how: str | None = None, last_words: str = "", watched: bool = False) -> str | None:
@@ -161,7 +218,7 @@ def record_dead_run(out, how: str | None = None, last_words: str = "", watched: 
                 summary["stderr_tail"] = last_words[-8000:]
             if trace:
                 summary["fault_trace"] = trace[-8000:]  # Python's trace of the fatal signal (faulthandler)
-            write_summary(out, summary)
+            write_final(out, summary)
     except OSError:  # no lock file can be opened, or summary.json not written: a folder not writable
         return None
     return f"the earlier run in {out} ({who}) ended without a record ({end}); its summary.json now says 'crashed'."

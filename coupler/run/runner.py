@@ -22,7 +22,7 @@ from .checkpoint import Checkpoints
 from ..errors import CaseError, EngineError, UserError
 from ..reports.results import write_summary
 from ..preflight.transfer_resolution import check as check_transfer_resolution
-from .run_folder import FAULT_TRACE, RunFolder, record_dead_run
+from .run_folder import FAULT_TRACE, RunFolder, record_dead_run, refuse_live_run, write_final
 from ..case.sections import RAYLEIGH_LIMIT, RAYLEIGH_LIMIT_SOURCE
 
 
@@ -95,7 +95,7 @@ def engine_versions(case: dict) -> dict:
 def _crashed(summary, out, exc):
     summary["status"] = "crashed"
     summary["error"] = "".join(traceback.format_exception(exc))
-    write_summary(out, summary)
+    write_final(out, summary)
 
 
 def run_case(case_dir: Path, out: Path | None = None, quiet: bool = False, resume: bool = False,
@@ -105,6 +105,7 @@ def run_case(case_dir: Path, out: Path | None = None, quiet: bool = False, resum
     case = load_case(case_dir)
     checks = preflight(case)
     out = Path(out) if out else Path(case_dir) / "results"
+    refuse_live_run(out)  # a live run's folder: say that first, not what its 'running' summary suggests
     said = record_dead_run(out)  # an earlier run there that died without a word: say so, and record it
     if said:
         print("note: " + said, file=sys.stderr, flush=True)
@@ -225,7 +226,7 @@ def _run_scene(case, out, summary, quiet, resume=None):
     except (UserError, EngineError) as exc:
         summary["status"] = "failed"
         summary["error"] = str(exc)
-        write_summary(out, summary)
+        write_final(out, summary)
         if not isinstance(exc, CaseError):  # a run stopped: say where its files are
             exc.args = (f"{exc} (case {case.source.path}; everything written so far is in {out})",)
         raise
@@ -240,15 +241,15 @@ def _run_scene(case, out, summary, quiet, resume=None):
         summary["status"] = "failed"
         summary["error"] = f"{why} ({exc.filename or out})"
         try:
-            write_summary(out, summary)
-        except OSError:
+            write_final(out, summary)
+        except OSError:  # not even the space kept for it: the paragraph below is all there is
             pass
         raise UserError(f"the run stopped because {why} while writing {exc.filename or out}; free space (or "
                         f"give --out another place) and rerun. What was written before is in {out}.") from None
     except KeyboardInterrupt as exc:  # SIGINT, or SIGTERM (coupler.cli): the scene's finally stopped the DEM
         summary["status"] = "interrupted"
         summary["error"] = f"interrupted by {exc.args[0] if exc.args else 'SIGINT'}"
-        write_summary(out, summary)
+        write_final(out, summary)
         exc.results = str(out)
         raise
     except Exception as exc:
@@ -259,13 +260,13 @@ def _run_scene(case, out, summary, quiet, resume=None):
             summary["status"] = "failed"
             summary["error"] = str(first)
             summary["cleanup_error"] = "".join(traceback.format_exception(exc))
-            write_summary(out, summary)
+            write_final(out, summary)
             if not isinstance(first, CaseError):
                 first.args = (f"{first} (case {case.source.path}; everything written so far is in {out})",)
             raise first from None
         _crashed(summary, out, exc)  # a bug: keep the results and the traceback for the report
         raise
-    write_summary(out, summary)
+    write_final(out, summary)
     return summary
 
 

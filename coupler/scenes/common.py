@@ -16,6 +16,7 @@ from .. import transfer
 from ..case.data import derived
 from ..coupling.fixed_point import LoopSettings
 from ..errors import MeshError
+from ..run.checkpoint import Checkpoints
 
 
 def keep_in_period(fac, reference, scene):
@@ -108,6 +109,49 @@ def settled_dem(case, problem, scene, out: Path, progress, timers, wall):
         close_dem(dem, timers)
         raise
     return dem
+
+
+class SceneCheckpoints:
+    """A scene's side of the checkpoints (coupler/run/checkpoint.py), so that every scene resumes:
+    the loop's on_checkpoint (the DEM restart and the loop's state at the top of every iteration,
+    with the scene's own entries) and, for a resumed run, the DEM continued on the wall its
+    checkpoint was written on. ``resume``: the checkpoint a resumed run starts from, else None."""
+
+    def __init__(self, case, out: Path, timers, resume: dict | None = None):
+        self.store, self.timers, self.resume = Checkpoints(out, case.source.path), timers, resume
+
+    @property
+    def state(self):
+        """The loop's LoopState to continue from (None: a fresh run)."""
+        return self.resume["loop"] if self.resume else None
+
+    @property
+    def scene(self) -> dict:
+        """The scene's entries saved with the checkpoint ({} for a fresh run)."""
+        return self.resume["scene"] if self.resume else {}
+
+    def saver(self, dem, scene_state):
+        """on_checkpoint for FixedPointLoop: ``scene_state()`` gives the scene's entries then."""
+        def save(loop_state):
+            with self.timers.phase("io"):
+                return self.store.save(loop_state, dem, scene_state())
+        return save
+
+    def resumed_dem(self, case, problem, scene, out: Path, progress, wall0, surface_velocity=None):
+        """(DEM engine, facets): the engine started from the checkpoint's restart on the wall of
+        its iteration (``wall0`` when that was the undeformed one); closed again if that fails."""
+        st = self.state
+        facets = wall0 if not np.any(st.u_wall) else problem.wall(
+            st.u_wall, f"the checkpointed wall of iteration {st.iteration}")
+        dem = problem.dem = make_dem(case, scene, out, progress)
+        try:
+            with self.timers.phase("dem"):
+                dem.resume(self.resume["dem"], facets, surface_velocity=surface_velocity)
+        except BaseException:
+            close_dem(dem, self.timers)
+            raise
+        progress.say(f"resumed at iteration {st.iteration} from {self.resume['dem'].restart}")
+        return dem, facets
 
 
 def close_dem(dem, timers):

@@ -30,8 +30,8 @@ from ..case.schema import Key, Section
 from ..case.sections import COUPLING, DEM, MAX_MODULUS, OUTPUT, SEED_DOC, TRANSFER, check_seed, check_windows
 from ..run.timing import Timers
 from . import Picture, Scene
-from .common import (ShellWallProblem, close_dem, history_reporter, loop_settings, make_dem, nodal_forces,
-                     record_loop)
+from .common import (SceneCheckpoints, ShellWallProblem, close_dem, history_reporter, loop_settings, make_dem,
+                     nodal_forces, record_loop)
 
 
 
@@ -63,7 +63,9 @@ def _dem_scene(case) -> DemScene:
                     native_commands=list(d["extra_commands"]))
 
 
-def run(case: dict, out: Path, summary: dict, quiet: bool = False) -> None:
+def run(case: dict, out: Path, summary: dict, quiet: bool = False, resume: dict | None = None) -> None:
+    """``resume``: a checkpoint (coupler/run/checkpoint.py) to continue from: the element type it
+    was written in, its iteration, the types done before it and the settled bed."""
     p, m, d, tr = case["plate"], case["bulk"], case["dem"], case["transfer"]
     L, W, h = p["length"], p["width"], p["thickness"]
     timers = Timers()
@@ -86,29 +88,40 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False) -> None:
             meshes[ct] = plate_mesh(L, W, p["element_size"], ct)
             problems[ct] = ShellWallProblem(case, meshes[ct], scene, timers, offset=h / 2, hint=f"{ct} ")
             walls[ct] = problems[ct].wall(None, "the undeformed plate")
-    summary["element_types"] = {}
+    ckpt = SceneCheckpoints(case, out, timers, resume)
+    start = ckpt.scene.get("type_index", 0)  # the element type the checkpoint was written in
+    summary["element_types"] = dict(ckpt.scene.get("done_types", {}))
     summary.setdefault("warnings", [])  # the pre-flight may have warned already
-    lines = {}  # deflection lines per element type, for the plots
-    dem = make_dem(case, scene, out, prog)  # closed whatever happens from here on
+    lines = dict(ckpt.scene.get("lines", {}))  # deflection lines per element type, for the plots
+    first = p["cell_types"][start]
+    if resume is None:
+        dem, facets = make_dem(case, scene, out, prog), walls[first]  # closed whatever happens from here on
+    else:
+        dem, facets = ckpt.resumed_dem(case, problems[first], scene, out, prog, walls[first])
     for pr in problems.values():
         pr.dem = dem
     try:
-        first = p["cell_types"][0]
-        with timers.phase("dem"):
-            dem.start(walls[first])
-            prog.begin("settle", d["settle_time"])
-            dem.advance(d["settle_time"], "settle")
-            prog.end()
-        reference = dem.particles("settled")
+        if resume is None:
+            with timers.phase("dem"):
+                dem.start(walls[first])
+                prog.begin("settle", d["settle_time"])
+                dem.advance(d["settle_time"], "settle")
+                prog.end()
+            reference = dem.particles("settled")
+        else:
+            reference = ckpt.scene["reference"]
         for i, ct in enumerate(p["cell_types"]):
+            if i < start:
+                continue  # done before the checkpoint: its entry and line came with it
             mesh = meshes[ct]
             with timers.phase("fe"):
                 model = registry.make_structure("dolfinx_shell", mesh, material, _supports(mesh, L))
-            if i > 0:
+            if i > start:  # the next type's wall (a resumed type goes on on its checkpointed wall)
                 prog.begin(f"{ct} wall", d["relax_time"])
                 with timers.phase("dem"):
                     dem.set_wall(walls[ct], relax=d["relax_time"], label=f"{ct} swap")
                 prog.end()
+                facets = walls[ct]
 
             def store(history, ct=ct):
                 summary["element_types"][ct] = {"history": history}
@@ -117,10 +130,16 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False) -> None:
                 return (f"{ct} iteration {h_['iteration']}: w_max {1e3 * h_['w_max_m']:.4f} mm, residual u "
                         f"{percent(h_['residual_displacement'])}, load {percent(h_['residual_load'])}")
 
+            def scene_state(i=i):
+                done = p["cell_types"][:i]
+                return {"type_index": i, "done_types": {k: summary["element_types"][k] for k in done},
+                        "lines": {k: lines[k] for k in done}, "reference": reference}
+
             settings.label = f"{ct} "
             loop = FixedPointLoop(problems[ct], dem, model, settings, timers, prog, lost_reference=len(reference),
-                                  on_iteration=history_reporter(summary, out, timers, prog, store=store, line=line))
-            res = loop.run(walls[ct])
+                                  on_iteration=history_reporter(summary, out, timers, prog, store=store, line=line),
+                                  on_checkpoint=ckpt.saver(dem, scene_state))
+            res = loop.run(facets, resume=ckpt.state if i == start else None)
             info = {}
             record_loop(info, res)
             summary["warnings"] += [f"{ct}: {w}" for w in res.warnings]
@@ -325,6 +344,6 @@ def check(path, c):
 PLUGIN = Scene(kind="plate_validation", doc="a plate on two line supports under a settled particle bed",
                sections={"plate": PLATE, "bulk": BULK, "dem": DEM, "transfer": TRANSFER,
                          "coupling": COUPLING, "output": OUTPUT},
-               run=lambda case, out, summary, quiet=False: run(case, out, summary, quiet), check=check,
-               budget=estimate, bed_pressure=bed_pressure, transfer_keys=("bulk", "radius", "plate"),
-               picture=picture, moved_sections={"particles": "bulk"})
+               run=run, check=check, budget=estimate, bed_pressure=bed_pressure,
+               transfer_keys=("bulk", "radius", "plate"), picture=picture, moved_sections={"particles": "bulk"},
+               resumable=True)

@@ -39,7 +39,7 @@ from ..case.sections import (COUPLING, DEM, MAX_CENTRE_ROLL, MAX_ELEMENT, MAX_LA
 from ..run.timing import Timers
 from . import Picture, Scene
 from .belt_output import roll_cylinders
-from .common import ShellWallProblem, close_dem, history_reporter, loop_settings, make_dem, record_loop
+from .common import SceneCheckpoints, ShellWallProblem, close_dem, history_reporter, loop_settings, make_dem, record_loop
 from .rig_report import centre_sag, report
 
 
@@ -122,7 +122,8 @@ def build_model(case):
     return bm, model
 
 
-def run(case: dict, out: Path, summary: dict, quiet: bool = False) -> None:
+def run(case: dict, out: Path, summary: dict, quiet: bool = False, resume: dict | None = None) -> None:
+    """``resume``: a checkpoint (coupler/run/checkpoint.py) to continue from instead of pouring."""
     r, b, d, cp = case["rig"], case["belt"], case["dem"], case["coupling"]
     L = r["length"]
     timers = Timers()
@@ -160,23 +161,33 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False) -> None:
 
     on_iteration = history_reporter(summary, out, timers, prog, "max sag", sag_key="sag_max_m")
 
-    dem = problem.dem = make_dem(case, scene, out, prog)
     warnings = summary.setdefault("warnings", [])
+    ckpt = SceneCheckpoints(case, out, timers, resume)
+    if resume is None:
+        dem, facets = make_dem(case, scene, out, prog), wall0
+        problem.dem = dem
+    else:
+        dem, facets = ckpt.resumed_dem(case, problem, scene, out, prog, wall0)
     try:
-        with timers.phase("dem"):
-            dem.start(wall0)
-            prog.begin("pour and settle", d["settle_time"])
-            dem.advance(d["settle_time"], "settle")
-            prog.end()
-        inserted = dem.inserted
-        summary["dem"].update({"particles_inserted": inserted, "particles_at_start": dem.atoms})
-        if inserted < 0.99 * n_part:
-            warnings.append(f"the DEM inserted only {inserted} of {n_part} particles: the load is "
-                            f"{100 * inserted / n_part:.0f} % of the CEMA cross-section")
-            prog.say("WARNING: " + warnings[-1])
+        if resume is None:
+            with timers.phase("dem"):
+                dem.start(wall0)
+                prog.begin("pour and settle", d["settle_time"])
+                dem.advance(d["settle_time"], "settle")
+                prog.end()
+            inserted = dem.inserted
+            summary["dem"].update({"particles_inserted": inserted, "particles_at_start": dem.atoms})
+            if inserted < 0.99 * n_part:
+                warnings.append(f"the DEM inserted only {inserted} of {n_part} particles: the load is "
+                                f"{100 * inserted / n_part:.0f} % of the CEMA cross-section")
+                prog.say("WARNING: " + warnings[-1])
+        else:
+            summary["dem"].update(ckpt.scene["dem_summary"])
         loop = FixedPointLoop(problem, dem, model, settings, timers, prog, on_iteration=on_iteration,
-                              lost_reference=dem.atoms)
-        res = loop.run(wall0)
+                              lost_reference=summary["dem"]["particles_at_start"],
+                              on_checkpoint=ckpt.saver(dem, lambda: {"dem_summary": {
+                                  k: summary["dem"][k] for k in ("particles_inserted", "particles_at_start")}}))
+        res = loop.run(facets, resume=ckpt.state)
         with timers.phase("io"):
             parts = dem.particles("final")
     finally:
@@ -303,4 +314,5 @@ PLUGIN = Scene(kind="test_rig", doc="the seed's static test rig: a belt between 
                          "transfer": TRANSFER, "coupling": COUPLING, "output": OUTPUT},
                run=run, check=check, particles=lambda case: {"radius": material(case).radius, **case["bulk"]},
                budget=estimate, structure=lambda case: (lambda bm, model: (bm.mesh, model))(*build_model(case)),
-               transfer_keys=("bulk", "diameters", "belt"), picture=picture, moved_sections={"gravel": "bulk"})
+               transfer_keys=("bulk", "diameters", "belt"), picture=picture, moved_sections={"gravel": "bulk"},
+               resumable=True)

@@ -24,10 +24,10 @@ def estimate(case) -> budget.Estimate:
     return budget.estimate(case, dem.particle_estimate(case), dem.period(case) * b["width"], h, sim, windows)
 
 
-def _run(case, out, summary, quiet=False):
+def _run(case, out, summary, quiet=False, resume=None):
     from .run import run  # the engines' side, imported when a run starts
 
-    return run(case, out, summary, quiet)
+    return run(case, out, summary, quiet, resume)
 
 
 def _structure(case):
@@ -61,4 +61,4 @@ PLUGIN = Scene(kind="pipe_conveyor", doc="a pipe conveyor: the belt formed into 
                budget=estimate, structure=_structure, bed_pressure=dem.bed_pressure,
                transfer_keys=("bulk", "radius", "pipe"), picture=_picture, seed_key=("bulk", "seed"),
                bed_files=_bed_files, choose=_choose,
-               target_outputs=r"^(metrics\.roll_contact_N\.s\d+_r\d+|metrics\.sag_mid_m)$")
+               target_outputs=r"^(metrics\.roll_contact_N\.s\d+_r\d+|metrics\.sag_mid_m)$", resumable=True)

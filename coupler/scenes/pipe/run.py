@@ -26,7 +26,8 @@ from ...reports import results
 from ...run import dem_timing
 from ...run.timing import Timers
 from ...statistics import uncertainty
-from ..common import ShellWallProblem, close_dem, history_reporter, loop_settings, record_loop, settled_dem
+from ..common import (SceneCheckpoints, ShellWallProblem, close_dem, history_reporter, loop_settings, record_loop,
+                      settled_dem)
 from . import dem as pipe_dem
 from . import report as pipe_report
 from .geometry import pipe_mesh
@@ -130,7 +131,11 @@ def build_model(case):
     return pm, model
 
 
-def run(case, out: Path, summary: dict, quiet: bool = False) -> None:
+DEM_STARTED = ("particles_inserted", "particles_at_start", "fill_ratio_inserted")  # summary['dem'] a resume keeps
+
+
+def run(case, out: Path, summary: dict, quiet: bool = False, resume: dict | None = None) -> None:
+    """``resume``: a checkpoint (coupler/run/checkpoint.py) to continue from instead of pouring."""
     b, p, m, d, cp = case["belt"], case["pipe"], case["bulk"], case["dem"], case["coupling"]
     r = m["radius"]
     timers = Timers()
@@ -171,25 +176,34 @@ def run(case, out: Path, summary: dict, quiet: bool = False) -> None:
     on_iteration = history_reporter(summary, out, timers, prog)
 
     warnings = summary.setdefault("warnings", [])
-    dem = settled_dem(case, problem, scene, out, prog, timers, wall0)
+    ckpt = SceneCheckpoints(case, out, timers, resume)
+    if resume is None:
+        dem, facets = settled_dem(case, problem, scene, out, prog, timers, wall0), wall0
+    else:
+        dem, facets = ckpt.resumed_dem(case, problem, scene, out, prog, wall0, settings.surface_velocity)
     try:
-        with timers.phase("dem"):
-            prog.begin("belt start", d["accelerate_time"])
-            dem.set_wall(wall0, surface_velocity=settings.surface_velocity, relax=d["accelerate_time"],
-                         label="belt start")
-            prog.end()
-        inserted, in_pipe = dem.inserted, dem.atoms
-        summary["dem"].update({"particles_inserted": inserted, "particles_at_start": in_pipe,
-                               "fill_ratio_inserted": pipe_dem.fill_ratio_of(case, inserted)})
-        if inserted < 0.99 * n_part:
-            warnings.append(f"the DEM inserted only {inserted} of {n_part} particles in {d['fill_passes']} pours: the "
-                            f"pipe is {100 * summary['dem']['fill_ratio_inserted']:.0f} % filled, not "
-                            f"{100 * m['fill_ratio']:g} % (more dem.fill_passes, or a bulk.bulk_density these "
-                            "particles can pack to)")
-            prog.say("WARNING: " + warnings[-1])
+        if resume is None:
+            with timers.phase("dem"):
+                prog.begin("belt start", d["accelerate_time"])
+                dem.set_wall(wall0, surface_velocity=settings.surface_velocity, relax=d["accelerate_time"],
+                             label="belt start")
+                prog.end()
+            inserted = dem.inserted
+            summary["dem"].update({"particles_inserted": inserted, "particles_at_start": dem.atoms,
+                                   "fill_ratio_inserted": pipe_dem.fill_ratio_of(case, inserted)})
+            if inserted < 0.99 * n_part:
+                warnings.append(f"the DEM inserted only {inserted} of {n_part} particles in {d['fill_passes']} pours: the "
+                                f"pipe is {100 * summary['dem']['fill_ratio_inserted']:.0f} % filled, not "
+                                f"{100 * m['fill_ratio']:g} % (more dem.fill_passes, or a bulk.bulk_density these "
+                                "particles can pack to)")
+                prog.say("WARNING: " + warnings[-1])
+        else:
+            summary["dem"].update(ckpt.scene["dem_summary"])
         loop = FixedPointLoop(problem, dem, model, settings, timers, prog, on_iteration=on_iteration,
-                              lost_reference=in_pipe)
-        res = loop.run(wall0)
+                              lost_reference=summary["dem"]["particles_at_start"],
+                              on_checkpoint=ckpt.saver(dem, lambda: {"dem_summary": {
+                                  k: summary["dem"][k] for k in DEM_STARTED}}))
+        res = loop.run(facets, resume=ckpt.state)
         with timers.phase("io"):
             parts = dem.particles("final")
     finally:

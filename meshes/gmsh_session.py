@@ -18,7 +18,7 @@ GMSH_TYPES = {9: "triangle6", 16: "quad8", 10: "quad9"}
 # finalize()) an API function reports "not initialized" through Msg::Error, which reads the
 # option General.AbortOnError from a context whose options are not set yet and calls exit(1)
 # when that memory happens to hold 4 ("exit on error"): a silent exit 1 of the whole process,
-# seen in about 1 coupler run in 30 on a busy machine (docs/robustness.md).
+# seen in about 1 coupler run in 30 on a busy machine (docs/running.md).
 _open = 0
 
 

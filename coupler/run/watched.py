@@ -28,5 +28,5 @@ def die_with_watcher() -> None:
         ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)
     except (OSError, AttributeError):
         return
-    if os.getppid() != watcher_pid():  # the watcher died before prctl took effect
-        os.kill(os.getpid(), signal.SIGKILL)
+    if os.getppid() != watcher_pid():  # the watcher died before prctl took effect (or ENV was set by
+        return  # hand): the run goes on unwatched, as every run did before

@@ -217,15 +217,15 @@ def test_the_rolls_and_lines_the_report_reads():
     the bottom line."""
     import numpy as np
 
-    from coupler.scenes.pipe import report, run
+    from coupler.scenes.pipe import mesh, report, run
 
-    pm = run.mesh_of(_quick_case())
-    nodes = [n for n, _ in run.roll_nodes(pm)]
+    pm = mesh.mesh_of(_quick_case())
+    nodes = [n for n, _ in mesh.roll_nodes(pm)]
     allnodes = np.concatenate(nodes)
     assert len(np.unique(allnodes)) == len(allnodes)  # no node on two rolls
     assert set(allnodes) == set(np.concatenate([r.nodes for r in pm.rolls]))
     assert report.mirror_pairs(pm) == [(1, 5), (2, 4)]  # -30 <-> 210 deg, 30 <-> 150 deg
-    assert report.mirror_pairs(run.mesh_of(_quick_case(hexagon_offset_deg=10.0))) == []
+    assert report.mirror_pairs(mesh.mesh_of(_quick_case(hexagon_offset_deg=10.0))) == []
     bl = report.bottom_line(pm)
     X = pm.mesh.nodes[bl]
     assert np.all(np.diff(X[:, 0]) > 0) and np.allclose(X[:, 1], 0.0, atol=1e-12) and np.all(X[:, 2] < 0)
@@ -239,8 +239,8 @@ def test_the_rolls_and_lines_the_report_reads():
         if mu:
             assert not turn  # the rolls' friction holds the turn
         else:
-            assert len(turn) == 1 and list(turn[0].nodes) == [run.twist_hold(pm)]
-            assert pm.mesh.nodes[run.twist_hold(pm), 2] == pm.mesh.nodes[nodes, 2].min()  # the bottom
+            assert len(turn) == 1 and list(turn[0].nodes) == [mesh.twist_hold(pm)]
+            assert pm.mesh.nodes[mesh.twist_hold(pm), 2] == pm.mesh.nodes[nodes, 2].min()  # the bottom
 
 
 def test_the_overlap_model_decides_what_the_empty_belt_presses_on_its_rolls():

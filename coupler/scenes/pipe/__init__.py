@@ -4,8 +4,9 @@ steady state on a periodic cell of equal spans.
 
 Modules: schema.py (sections, check), dem.py (particle count, the tube's DemScene),
 run.py (the FE structure, the empty belt, the coupled run), report.py (roll forces, equilibrium,
-symmetry, ovality, files). The tube's mesh and rolls are geometry.py's (``pipe_mesh``), the
-ring's closed form ring.py's.
+symmetry, ovality, files). The tube's mesh and rolls are geometry.py's (``pipe_mesh``; a case's
+tube and the nodes its rolls hold, which run and report both read: mesh.py), the ring's closed
+form ring.py's.
 """
 from __future__ import annotations
 

@@ -10,7 +10,6 @@ import numpy as np
 from adapters.interfaces import G, DemMaterial, DemScene
 
 from ...case.data import derived
-from .schema import inner_area
 
 # Random insertion jams near a solid fraction of 0.3: a 75 % fill needs ~0.45, hence several passes.
 INSERT_FRACTION = 0.3
@@ -23,6 +22,11 @@ def particle_volume(m) -> float:
 def period(case) -> float:
     p = case["pipe"]
     return p["pitch"] * p["spans"]
+
+
+def inner_area(case) -> float:
+    """The pipe's inner cross-section (inside the carrying surface), m^2."""
+    return math.pi * case["pipe"]["diameter"] ** 2 / 4.0
 
 
 def bulk_mass_per_metre(case) -> float:

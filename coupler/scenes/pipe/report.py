@@ -15,6 +15,7 @@ from adapters.interfaces import G
 from ...reports.outputs import HistoryPlot, LinePlot, ParticleField, ShellField, StructureField, Table, Text, WallField
 from .. import Picture
 from . import dem as pipe_dem
+from .mesh import mesh_of, roll_nodes, twist_hold
 
 # A roll whose contact force is below this share of the station's mean carries nothing: the
 # contact solve sets a lifted roll's force to zero exactly, round-off stays far below.
@@ -63,8 +64,6 @@ def mid_row(pm) -> np.ndarray:
 
 def outputs(pm, sol) -> dict:
     """Everything the report reads of one solution (SI units)."""
-    from .run import roll_nodes, twist_hold
-
     R = sol.reactions
     rolls = []
     for r, (nodes, _) in zip(pm.rolls, roll_nodes(pm)):
@@ -206,8 +205,6 @@ def roll_table(file, metrics, angle) -> Table:
 def bed_files(case, summary) -> list:
     """roll_forces.csv and pipe.txt again from the combined summary of independent beds (the mean over the beds,
     the standard errors with their scatter: coupler/reports/bed_report.py)."""
-    from .run import mesh_of
-
     pm = mesh_of(case, coarse=True)
     angle = {f"s{_physical(pm, r.station)}_r{r.index}": math.degrees(r.angle) for r in pm.rolls}
     return [roll_table("roll_forces.csv", summary["metrics"], angle), Text("pipe.txt", text(case, summary))]
@@ -271,8 +268,6 @@ def text(case, summary) -> str:
 
 def picture(case, summary, out) -> Picture:
     """The rendered scene: the tube over its rolls, drawn as cylinders between their bearings."""
-    from .run import mesh_of
-
     pm = mesh_of(case, coarse=True)
     R = case["pipe"]["roll_diameter"] / 2
     rolls = [(np.asarray(r.bearing_a, float), np.asarray(r.bearing_b, float), R) for r in pm.rolls]

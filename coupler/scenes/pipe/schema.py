@@ -118,11 +118,6 @@ def hexagon_side(diameter: float, t: float) -> float:
     return (diameter + 2.0 * t) / math.sqrt(3.0)
 
 
-def inner_area(case) -> float:
-    """The pipe's inner cross-section (inside the carrying surface), m^2."""
-    return math.pi * case["pipe"]["diameter"] ** 2 / 4.0
-
-
 def circumference(case) -> float:
     """The mid-surface's circumference pi (D + t), m."""
     return math.pi * (case["pipe"]["diameter"] + thickness(case))

@@ -318,7 +318,7 @@ def test_lines_with_their_own_points_sum_to_the_lines_one_at_a_time():
 
 
 def test_main_resistance_text_and_rows():
-    from coupler.scenes import conveyor_energy as ce
+    from coupler.reports import main_resistance as mr
 
     block = {"indentation": {"per_metre_N_per_m": 10.0, "per_metre_se_N_per_m": 0.1, "rubber_range_N_per_m": [3.0, 18.0]},
              "belt_flexure": {"per_metre_N_per_m": 3.0, "per_metre_se_N_per_m": 0.02, "rubber_range_N_per_m": [1.0, 5.0]},
@@ -326,14 +326,14 @@ def test_main_resistance_text_and_rows():
              "sum_N_per_m": 15.0, "sum_se_N_per_m": 0.3, "sum_rubber_range_N_per_m": [6.0, 25.0],
              "f_equivalent": 0.0101, "f_equivalent_se": 0.0002, "f_equivalent_rubber_range": [0.004, 0.017],
              "f_din": 0.02, "din_main_resistance_N_per_m": 29.6, "din_carrying_side_N_per_m": 24.4}
-    txt = ce.bearing_text(block)
+    txt = mr.bearing_text(block)
     assert "indentation" in txt and "10.00 ± 0.10 N/m  [3.00 … 18.00]" in txt and "29.6 N/m" in txt
-    assert ce.bearing_text(None) == "" and ce.report_rows(None) == []
-    assert [r["what"].split()[0] for r in ce.report_rows(block)] == ["indentation", "belt", "bulk", "sum,", "equivalent"]
+    assert mr.bearing_text(None) == "" and mr.report_rows(None) == []
+    assert [r["what"].split()[0] for r in mr.report_rows(block)] == ["indentation", "belt", "bulk", "sum,", "equivalent"]
     from coupler.baselines import cema
 
     block["cema"] = cema.classic(26.4, 98.0, 1.0, 10e3, 0.108).as_dict()
-    assert ce.report_rows(block)[-1]["what"].startswith("CEMA") and "CEMA classic" in ce.bearing_text(block)
+    assert mr.report_rows(block)[-1]["what"].startswith("CEMA") and "CEMA classic" in mr.bearing_text(block)
 
 
 # ------------------------------------------------------------------ CEMA's classic Kx, Ky (coupler/baselines/cema.py)

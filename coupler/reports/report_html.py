@@ -15,6 +15,7 @@ import math
 import tomllib
 from pathlib import Path
 
+from .main_resistance import report_rows
 from .results import case_file_as_run
 
 TABLE1_KEYS = ("Fr1a", "Fr1b", "Fa1", "Fr2a", "Fr2b", "Fr3a", "Fr3b", "Fa3")
@@ -143,9 +144,7 @@ def sag_rows(s: dict) -> list[dict]:
 
 
 def _main_resistance_rows(s: dict) -> list[dict]:
-    from ..scenes.conveyor_energy import report_rows  # the conveyor's table (docs/energy.md)
-
-    return report_rows(s.get("main_resistance"))
+    return report_rows(s.get("main_resistance"))  # the conveyor's table (docs/energy.md)
 
 
 def history_rows(history: list[dict]) -> list[dict]:

@@ -12,9 +12,9 @@ from adapters.interfaces import G
 
 from ..baselines import analytic, flexure
 from ..baselines.bearing_loads import bearing_loads
+from ..reports.main_resistance import bearing_text
 from ..reports.outputs import (HistoryPlot, LinePlot, ParticleField, Rows, ShellField, StructureField, Table, Text,
                                WallField)
-from . import conveyor_energy
 
 TABLE1_KEYS = ("Fr1a", "Fr1b", "Fa1", "Fr2a", "Fr2b", "Fr3a", "Fr3b", "Fa3")
 
@@ -268,7 +268,7 @@ def bearing_files(case, summary, table=None) -> list:
              f"tonne on the belt; f_flex = {pm(fx['f_equivalent'], fx['f_equivalent_se'], d=5)} "
              f"({100 * fx['share_of_din_main_resistance']:.1f} % of DIN 22101's f = {flexure.F_DIN:g}; idlers' "
              "rotating mass left out)")
-    text += conveyor_energy.bearing_text(summary.get("main_resistance"), n)
+    text += bearing_text(summary.get("main_resistance"), n)
     if n >= 2:
         text += "\n\n" + "\n".join(statistics_lines(summary["beds"]))
     elif summary.get("bed_scatter"):

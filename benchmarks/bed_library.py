@@ -33,7 +33,7 @@ from scipy import stats
 from case_runs import ROOT, run_variant, write_rows
 
 sys.path.insert(0, str(ROOT))
-from coupler.run.beds import bed_seeds  # noqa: E402
+from coupler.case.seeds import bed_seeds  # noqa: E402
 
 WORK = Path("/tmp/bed_library")
 CSV = ROOT / "docs" / "bed_library.csv"

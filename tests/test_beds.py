@@ -11,7 +11,8 @@ import pytest
 
 from adapters.liggghts_scripts import insertion_seeds
 from coupler.statistics import bed_statistics as bs
-from coupler.run.beds import SEED_MIN, bed_seeds, ranks_each
+from coupler.case.seeds import SEED_MIN, bed_seeds
+from coupler.run.beds import ranks_each
 from coupler.errors import CaseError, UserError
 from coupler.case.sections import SEED_MAX, is_prime
 from conftest import ROOT, run_case_to

@@ -14,6 +14,7 @@ from ..errors import CaseError
 from ..scenes import registry
 from .data import Case, Source, derived
 from .schema import validate
+from .seeds import check as check_beds
 from .sections import case_section
 
 
@@ -82,8 +83,6 @@ def sections(kind: str) -> dict:
 def _check_dem(path, c):
     """Rules on the shared [dem] section that tie keys together."""
     d = c["dem"]
-    from ..run.beds import check as check_beds
-
     check_beds(path, c)
     if d["sample_interval"] > d["average_time"]:
         raise CaseError(path, "dem.sample_interval", d["sample_interval"],

@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..case.seeds import bed_seeds, seed_key
 from ..statistics import bed_statistics
 from ..errors import UserError
 from . import outputs, results
@@ -63,8 +64,6 @@ def _first_line(text) -> str | None:
 def write_combined(case: dict, out: Path, summary: dict, found: dict[int, dict]) -> dict:
     """Fill ``summary`` from the beds' summaries ``found`` {index: summary} and write the
     top-level files into ``out``; returns ``summary`` (status 'done')."""
-    from ..run.beds import bed_seeds, seed_key
-
     requested = max(summary.get("beds", {}).get("requested", 0), max(found, default=-1) + 1)
     sec, key = seed_key(case)
     seeds = bed_seeds(case[sec][key], requested)

@@ -6,9 +6,10 @@ complete ``python -m coupler`` run of its own (the study's launcher, coupler/stu
 in RESULTS/beds/bed_K/ as an ordinary run folder (its case in RESULTS/beds/cases/bed_K/,
 with its log). The beds run in parallel up to the cores this process may use, one DEM rank
 each unless the cores hold N x dem.ranks. Bed 0 uses the case's seed unchanged; bed k > 0
-a prime drawn from (seed, k) far from the others (``bed_seeds``). A failed bed is reported
-and the others still count; the combination (coupler/reports/bed_report.py, the formulas in
-coupler/statistics/bed_statistics.py) needs two beds done, one is reported as a one-bed run.
+a prime drawn from (seed, k) far from the others (``bed_seeds``, coupler/case/seeds.py). A
+failed bed is reported and the others still count; the combination (coupler/reports/bed_report.py,
+the formulas in coupler/statistics/bed_statistics.py) needs two beds done, one is reported as a
+one-bed run.
 
 API for what builds on it (fidelity 'auto' choosing N, the coverage benchmark):
 ``run_more_beds(case, out, indices)`` runs beds by index (any index: seeds do not depend on
@@ -25,51 +26,10 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..errors import CaseError, UserError
-from ..case.sections import SEED_MAX, is_prime
+from ..case.seeds import bed_seeds, seed_key
+from ..errors import UserError
 
 BEDS_DIR, CASES_DIR = "beds", "cases"
-SEED_MIN = 10001  # LIGGGHTS 3.8: seeds are primes > 10000
-_SPREAD = (0x9E3779B1, 0x85EBCA77)  # odd multipliers: bed k's seed lands far from bed k - 1's
-
-
-def seed_keys() -> dict[str, tuple]:
-    """The kinds that run beds -> (section, key) of their insertion seed: each plug-in's seed_key
-    (the rig and the plate: one bed only, for now)."""
-    from ..scenes import registry
-
-    return {kind: s.seed_key for kind, s in registry().items() if s.seed_key}
-
-
-def seed_key(case: dict) -> tuple:
-    """(section, key) of the case's insertion seed."""
-    return seed_keys()[case["case"]["kind"]]
-
-
-def check(path, case: dict) -> None:
-    """dem.beds > 1 only for the kinds built for it."""
-    n, kind = case["dem"].get("beds", 1), case["case"]["kind"]
-    if n > 1 and kind not in seed_keys():
-        raise CaseError(path, "dem.beds", n, f"1 for a '{kind}' case (independent beds are built for: "
-                        f"{', '.join(seed_keys())})", f"the value {n}")
-
-
-def _next_prime(n: int) -> int:
-    while not is_prime(n):
-        n = n + 1 if n < SEED_MAX else SEED_MIN
-    return n
-
-
-def bed_seeds(seed: int, n: int) -> list[int]:
-    """Insertion seeds of beds 0..n-1: bed 0's is ``seed`` (a one-bed run repeats itself), the
-    others distinct primes in [10001, 2^31 - 1]; bed k's seed is the same for every n > k."""
-    out, k = [seed], 0
-    while len(out) < n:
-        k += 1
-        p = _next_prime(SEED_MIN + (seed * _SPREAD[0] + k * _SPREAD[1]) % (SEED_MAX - SEED_MIN))
-        if p not in out:
-            out.append(p)
-    return out
 
 
 def available_cores() -> int:

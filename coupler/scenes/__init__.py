@@ -49,7 +49,7 @@ class Scene:
     # (section of the particle size, its key 'radius' or 'diameters', section of element_size): the
     # particle-element pre-flight (coupler/preflight/transfer_resolution.py); None: no such check
     transfer_keys: tuple | None = None
-    seed_key: tuple | None = None  # (section, key) of the insertion seed: independent beds (coupler/run/beds.py)
+    seed_key: tuple | None = None  # (section, key) of the insertion seed: independent beds (coupler/case/seeds.py)
     # regex of the combined outputs (dotted summary paths) a growing multi-bed run must know to dem.target_error
     target_outputs: str | None = None
     picture: Callable | None = None  # picture(case, summary, out) -> Picture: the rendered scene

@@ -105,6 +105,7 @@ main([{str(PLATE)!r}, "--out", {str(out)!r}, "--quiet"])
 
 
 def test_the_study_collector_and_state_record_a_dead_run(tmp_path, capsys):
+    from coupler.run import launch
     from coupler.study import collect, runs
     from coupler.study.spec import load_study
 
@@ -118,7 +119,7 @@ def test_the_study_collector_and_state_record_a_dead_run(tmp_path, capsys):
     assert "ended without a record" in capsys.readouterr().err
     dead_run(study.run_dir(study.runs[1]) / "results")
     (run,) = [r for r in runs.prepare(study, write=False) if r.spec == study.runs[1]]
-    assert runs.state(run) == runs.PENDING  # it runs again from the start
+    assert launch.state(run) == launch.PENDING  # it runs again from the start
     assert status(run.results)["status"] == "crashed"
 
 
@@ -158,7 +159,7 @@ def test_the_local_pool_records_how_a_run_it_started_died(tmp_path):
     """The study's pool saw the run's exit (SIGKILL): the record names it instead of 'unknown'."""
     from types import SimpleNamespace
 
-    from coupler.study.local import run_pool
+    from coupler.run.local import run_pool
 
     run = SimpleNamespace(name="r0", ranks=1, estimate_s=1.0, results=tmp_path / "r0" / "results",
                           dir=tmp_path / "r0")

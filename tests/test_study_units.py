@@ -11,7 +11,7 @@ import pytest
 from conftest import ROOT
 from coupler.errors import CaseError, UserError
 from coupler.study import slurm, toml_out
-from coupler.study.local import run_pool
+from coupler.run.local import run_pool
 from coupler.study.runs import prepare
 from coupler.study.spec import load_study
 

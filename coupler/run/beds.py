@@ -2,7 +2,7 @@
 insertion seed, and one combined answer.
 
 Why separate runs: the coupler is one MPI singleton per process (DOLFINx), so a bed is a
-complete ``python -m coupler`` run of its own (the study's launcher, coupler/study/launch.py),
+complete ``python -m coupler`` run of its own (the launcher a study uses too, launch.py),
 in RESULTS/beds/bed_K/ as an ordinary run folder (its case in RESULTS/beds/cases/bed_K/,
 with its log). The beds run in parallel up to the cores this process may use, one DEM rank
 each unless the cores hold N x dem.ranks. Bed 0 uses the case's seed unchanged; bed k > 0
@@ -28,6 +28,8 @@ from pathlib import Path
 
 from ..case.seeds import bed_seeds, seed_key
 from ..errors import UserError
+from . import launch
+from .local import machine_cores, run_pool
 
 BEDS_DIR, CASES_DIR = "beds", "cases"
 
@@ -35,8 +37,6 @@ BEDS_DIR, CASES_DIR = "beds", "cases"
 def available_cores() -> int:
     """The cores this process may use: its affinity (a cgroup or taskset may limit it), under
     Slurm at most the job's SLURM_CPUS_PER_TASK x SLURM_NTASKS."""
-    from ..study.local import machine_cores
-
     cores = machine_cores()
     per_task = os.environ.get("SLURM_CPUS_PER_TASK", "")
     if per_task.isdigit():
@@ -53,7 +53,7 @@ def ranks_each(case: dict, beds: int, cores: int) -> int:
 
 @dataclass
 class Bed:
-    """One bed as the study's pool and launcher see a run (name, dir, results, text, ranks)."""
+    """One bed as the pool and the launcher see a run (launch.Job: name, dir, results, text, ranks)."""
     index: int
     seed: int
     dir: Path  # its case folder (case.toml, run.log)
@@ -130,18 +130,15 @@ def run_more_beds(case: dict, out, indices, quiet: bool = False, cores: int | No
     """Run the beds of ``indices`` (done ones are kept; ``resume``: one stopped with a checkpoint
     continues) in parallel; returns {index: status from its summary.json}. Ctrl-C / SIGTERM
     stops them (each records 'interrupted') and is raised again."""
-    from ..study import runs
-    from ..study.local import run_pool
-
     cores = cores or available_cores()
     beds = plan(case, out, indices, cores)
     jobs = []
     for bed in beds:
-        st = runs.state(bed)
-        if st == runs.BUSY:
+        st = launch.state(bed)
+        if st == launch.BUSY:
             raise UserError(f"bed {bed.index} of {out} is being run by another process ({bed.results}); wait for it.")
-        if st != runs.DONE:
-            jobs.append((bed, runs.RESUME if (resume and st == runs.RESUME) else runs.PENDING))
+        if st != launch.DONE:
+            jobs.append((bed, launch.RESUME if (resume and st == launch.RESUME) else launch.PENDING))
     if jobs:
         stream = open(os.devnull, "w") if quiet else sys.stderr
         try:
@@ -149,7 +146,7 @@ def run_more_beds(case: dict, out, indices, quiet: bool = False, cores: int | No
         finally:
             if quiet:
                 stream.close()
-    return {bed.index: runs.summary(bed).get("status", "not run") for bed in beds}
+    return {bed.index: launch.summary(bed).get("status", "not run") for bed in beds}
 
 
 def bed_summaries(out) -> dict[int, dict]:
@@ -354,11 +351,10 @@ def _grow(case, out, summary, n, at_once, cores, quiet, t0) -> int:
 def _refuse_to_discard(case: dict, out: Path) -> None:
     """A stopped multi-bed run whose beds could continue is not wiped without being asked."""
     from .runner import _previous_summary
-    from ..study import runs
 
     if _previous_summary(out).get("status") in (None, "done") or not (out / BEDS_DIR).is_dir():
         return
-    stopped = [b.index for b in plan(case, out, range(case["dem"]["beds"]), write=False) if runs.state(b) == runs.RESUME]
+    stopped = [b.index for b in plan(case, out, range(case["dem"]["beds"]), write=False) if launch.state(b) == launch.RESUME]
     if stopped:
         raise UserError(f"the multi-bed run in {out} stopped with bed(s) {', '.join(map(str, stopped))} able to "
                         f"continue (summary.json says '{_previous_summary(out).get('status')}'): add --resume to "

@@ -14,6 +14,7 @@ import signal
 import sys
 
 from ..errors import UserError
+from ..run.launch import BUSY, DONE, state
 from . import runs as R
 from . import toml_out
 
@@ -53,7 +54,7 @@ def main(argv) -> int:
         specs = study.runs
     runs = R.prepare(study, write=not args.dry_run)  # every run validated, even for one task: a bad study fails everywhere alike
     runs = [r for r in runs if r.spec in specs]
-    states = {r.name: R.state(r) for r in runs}
+    states = {r.name: state(r) for r in runs}
     if args.dry_run:
         return _dry_run(study, runs, states, args.cores)
     if args.executor == "slurm" and args.task is None:
@@ -80,13 +81,13 @@ def _task_spec(study, task):
 
 
 def _local(study, runs, states, cores, one=False) -> int:
-    from .local import machine_cores, run_pool
+    from ..run.local import machine_cores, run_pool
 
     for r in runs:
-        if states[r.name] in (R.DONE, R.BUSY):
-            print(f"{r.name}: " + ("done, skipped" if states[r.name] == R.DONE else
+        if states[r.name] in (DONE, BUSY):
+            print(f"{r.name}: " + ("done, skipped" if states[r.name] == DONE else
                                    "another process is running it, skipped"), file=sys.stderr)
-    jobs = [(r, states[r.name]) for r in runs if states[r.name] not in (R.DONE, R.BUSY)]
+    jobs = [(r, states[r.name]) for r in runs if states[r.name] not in (DONE, BUSY)]
     if not jobs:
         print(f"study {study.name}: nothing to run" + ("" if one else f"; collect with: coupler study collect "
                                                                        f"{study.dir}"), file=sys.stderr)
@@ -104,7 +105,7 @@ def _local(study, runs, states, cores, one=False) -> int:
 
 def _dry_run(study, runs, states, cores) -> int:
     from .collect import label, study_keys, _units
-    from .local import clock, machine_cores
+    from ..run.local import clock, machine_cores
 
     units = _units(study)
     keys = study_keys(study)
@@ -121,7 +122,7 @@ def _dry_run(study, runs, states, cores) -> int:
     width = [max(len(x) for x in col) for col in zip(head, *body)]
     for line in [head, *body]:
         print("  ".join(x.ljust(w) for x, w in zip(line, width)).rstrip())
-    todo = [r for r in runs if states[r.name] not in (R.DONE, R.BUSY)]
+    todo = [r for r in runs if states[r.name] not in (DONE, BUSY)]
     core_s = sum(r.estimate_s * r.cpus for r in todo)  # a run of N beds is N runs' DEM
     n = cores or machine_cores()
     print(f"to run: {len(todo)} of {len(runs)}; DEM at most about {core_s / 3600:.2f} core-hours "
@@ -132,7 +133,7 @@ def _dry_run(study, runs, states, cores) -> int:
 def _slurm(study, runs, states) -> int:
     from . import slurm
 
-    todo = [r for r in runs if states[r.name] not in (R.DONE, R.BUSY)]
+    todo = [r for r in runs if states[r.name] not in (DONE, BUSY)]
     if not todo:
         print(f"study {study.name}: every run is done or running; nothing to submit", file=sys.stderr)
         return 0

@@ -1,5 +1,5 @@
 """Each run of a study as a case folder STUDY_DIR/runs/NAME/ (case.toml; results/ as for
-any case), validated before anything starts, and what state each run is in.
+any case), validated before anything starts (the state each run is in: coupler/run/launch.py).
 
 A run's case is the base case with the study's [set] and the run's values put in. Every
 run is validated with the loader and pre-flight every case goes through (coupler.case.case,
@@ -11,20 +11,15 @@ A case.toml is rewritten only when its text changes: an unchanged file keeps its
 from __future__ import annotations
 
 import copy
-import json
 import os
-import sys
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 from ..preflight.budget import Estimate
 from ..errors import CaseError, UserError
-from ..run.run_folder import is_locked, record_dead_run
 from . import toml_out
 from .spec import RunSpec, Study
-
-DONE, PENDING, RESUME, STALE, BUSY = "done", "pending", "resume", "stale", "busy"
 
 
 @dataclass
@@ -149,39 +144,3 @@ def write_case(run: Run) -> None:
     tmp = path.with_suffix(".toml.tmp")
     tmp.write_text(run.text, encoding="utf-8")
     tmp.replace(path)  # array tasks may write at once: never a half-written case file
-
-
-def summary(run: Run) -> dict:
-    try:
-        return json.loads((run.results / "summary.json").read_text())
-    except (OSError, ValueError):
-        return {}
-
-
-def state(run: Run) -> str:
-    """done: finished for this very case; busy: another process holds its folder; resume:
-    stopped with a checkpoint of this case; stale: finished, but for an older case text;
-    pending: anything else (never run, failed, interrupted, crashed) - it runs from the start."""
-    from ..run.checkpoint import Checkpoints
-
-    if _locked(run.results):
-        return BUSY
-    said = record_dead_run(run.results)  # 'running' with nobody holding the folder: it died unrecorded
-    if said:
-        print(f"{run.name}: {said}", file=sys.stderr)
-    s = summary(run)
-    if not s:
-        return PENDING
-    try:
-        same = (run.results / "case.toml").read_text(encoding="utf-8") == run.text
-    except OSError:
-        same = False
-    if s.get("status") == "done":
-        return DONE if same else STALE
-    if same and Checkpoints(run.results, run.dir / "case.toml").resumable() is not None:
-        return RESUME
-    return PENDING
-
-
-def _locked(results: Path) -> bool:
-    return is_locked(results)

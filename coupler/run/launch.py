@@ -1,28 +1,44 @@
-"""One study run as its own process: ``python -m coupler RUN_DIR --resume|--fresh``, the
-command a user would type, with its output in RUN_DIR/run.log.
+"""One run as its own process: ``python -m coupler RUN_DIR --resume|--fresh``, the command a
+user would type, with its output in RUN_DIR/run.log; and the state its folder is in (done,
+pending, resume, stale, busy), which decides whether it runs and how.
 
-The same launcher serves the local pool and a Slurm array task, so CI running array
-tasks by hand exercises what the cluster runs. A run is its own process (not a call in
-this one): DOLFINx's MPI singleton, the JIT cache and the signal handlers are per process,
-and a crash of one run cannot take the study with it.
+The same launcher serves the local pool (local.py) — a study's runs (coupler/study/) and the
+independent beds of one run (beds.py) — and a Slurm array task, so CI running array tasks by
+hand exercises what the cluster runs. A run is its own process (not a call in this one):
+DOLFINx's MPI singleton, the JIT cache and the signal handlers are per process, and a crash
+of one run cannot take the others with it.
 """
 from __future__ import annotations
 
 import ctypes
+import json
 import re
 import signal
 import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Protocol
 
-from .runs import RESUME, Run
+from .checkpoint import Checkpoints
+from .run_folder import is_locked, record_dead_run
 
 LOG = "run.log"
 _DONE = re.compile(rb"(\d+) % done")
+DONE, PENDING, RESUME, STALE, BUSY = "done", "pending", "resume", "stale", "busy"
 
 
-def command(run: Run, how: str) -> list[str]:
+class Job(Protocol):
+    """What the launcher and the pool ask of a run: a study's (coupler/study/runs.py) or a bed (beds.py)."""
+    name: str
+    dir: Path  # its case folder (case.toml, run.log)
+    results: Path  # its run folder
+    text: str  # its case.toml
+    ranks: int  # its DEM ranks
+    estimate_s: float  # its weight in the pool's progress lines
+
+
+def command(run: Job, how: str) -> list[str]:
     # --fresh: a run that is not resumed starts again, whatever an earlier attempt left
     return [sys.executable, "-m", "coupler", str(run.dir), "--out", str(run.results),
             "--resume" if how == RESUME else "--fresh"]
@@ -40,7 +56,7 @@ def _die_with_parent():
 class Launched:
     """A running run: poll it, ask how far it is, stop it."""
 
-    def __init__(self, run: Run, how: str):
+    def __init__(self, run: Job, how: str):
         self.run, self.how = run, how
         self.log = run.dir / LOG
         self.t0 = time.monotonic()
@@ -81,10 +97,8 @@ class Launched:
             return self.proc.wait()
 
 
-def outcome(run: Run) -> str:
+def outcome(run: Job) -> str:
     """One line: how the run ended and its headline numbers, from its summary.json."""
-    from .runs import summary
-
     s = summary(run)
     status = s.get("status", "no summary")
     if status != "done":
@@ -107,3 +121,37 @@ def log_tail(path: Path, lines: int = 5) -> str:
         return "\n".join(path.read_text(errors="replace").splitlines()[-lines:])
     except OSError:
         return ""
+
+
+def summary(run: Job) -> dict:
+    try:
+        return json.loads((run.results / "summary.json").read_text())
+    except (OSError, ValueError):
+        return {}
+
+
+def state(run: Job) -> str:
+    """done: finished for this very case; busy: another process holds its folder; resume:
+    stopped with a checkpoint of this case; stale: finished, but for an older case text;
+    pending: anything else (never run, failed, interrupted, crashed) - it runs from the start."""
+    if _locked(run.results):
+        return BUSY
+    said = record_dead_run(run.results)  # 'running' with nobody holding the folder: it died unrecorded
+    if said:
+        print(f"{run.name}: {said}", file=sys.stderr)
+    s = summary(run)
+    if not s:
+        return PENDING
+    try:
+        same = (run.results / "case.toml").read_text(encoding="utf-8") == run.text
+    except OSError:
+        same = False
+    if s.get("status") == "done":
+        return DONE if same else STALE
+    if same and Checkpoints(run.results, run.dir / "case.toml").resumable() is not None:
+        return RESUME
+    return PENDING
+
+
+def _locked(results: Path) -> bool:
+    return is_locked(results)

@@ -1,4 +1,5 @@
-"""The local executor: a pool that keeps the machine's cores busy with runs, counting
+"""The local executor of a study's runs (coupler/study/) and of one run's independent beds
+(beds.py): a pool that keeps the machine's cores busy with runs (launch.py), counting
 each run's dem.ranks (LIGGGHTS' MPI ranks; the coupler process itself waits while
 LIGGGHTS runs, and LIGGGHTS waits while the FE solves), never more than the cores.
 
@@ -15,7 +16,7 @@ import time
 
 from ..errors import UserError
 from ..progress import Progress
-from ..run.run_folder import record_dead_run
+from .run_folder import record_dead_run
 from .launch import Launched, log_tail, outcome
 
 clock = Progress._clock

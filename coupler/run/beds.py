@@ -30,6 +30,7 @@ from ..case.seeds import bed_seeds, seed_key
 from ..errors import UserError
 from . import launch
 from .local import machine_cores, run_pool
+from .summary_start import WARNING, engine_versions, previous_summary
 
 BEDS_DIR, CASES_DIR = "beds", "cases"
 
@@ -180,7 +181,6 @@ def run_beds(case: dict, checks: list, out, quiet: bool = False, resume: bool = 
     from ..case.case import used_case_text
     from ..reports.results import write_summary
     from .run_folder import RunFolder
-    from .runner import WARNING, engine_versions
 
     out = Path(out)
     if not (resume or fresh):
@@ -350,12 +350,10 @@ def _grow(case, out, summary, n, at_once, cores, quiet, t0) -> int:
 
 def _refuse_to_discard(case: dict, out: Path) -> None:
     """A stopped multi-bed run whose beds could continue is not wiped without being asked."""
-    from .runner import _previous_summary
-
-    if _previous_summary(out).get("status") in (None, "done") or not (out / BEDS_DIR).is_dir():
+    if previous_summary(out).get("status") in (None, "done") or not (out / BEDS_DIR).is_dir():
         return
     stopped = [b.index for b in plan(case, out, range(case["dem"]["beds"]), write=False) if launch.state(b) == launch.RESUME]
     if stopped:
         raise UserError(f"the multi-bed run in {out} stopped with bed(s) {', '.join(map(str, stopped))} able to "
-                        f"continue (summary.json says '{_previous_summary(out).get('status')}'): add --resume to "
+                        f"continue (summary.json says '{previous_summary(out).get('status')}'): add --resume to "
                         "continue them (finished beds are kept), or --fresh to discard every bed and start again.")

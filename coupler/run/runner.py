@@ -4,7 +4,6 @@ from __future__ import annotations
 import errno
 import faulthandler
 import os
-import platform
 import shutil
 import sys
 import time
@@ -17,16 +16,13 @@ from adapters.interfaces import rayleigh_time
 from ..preflight import budget, overlap, swap_limits
 from ..reports import run_report
 from ..case.case import load_case, used_case_text
-from ..case.data import derived
 from .checkpoint import Checkpoints
 from ..errors import CaseError, EngineError, UserError
 from ..reports.results import write_summary
 from ..preflight.transfer_resolution import check as check_transfer_resolution
 from .run_folder import FAULT_TRACE, RunFolder, record_dead_run, refuse_live_run, write_final
+from .summary_start import WARNING, engine_versions, previous_summary
 from ..case.sections import RAYLEIGH_LIMIT, RAYLEIGH_LIMIT_SOURCE
-
-
-WARNING = "WARNING: "  # a pre-flight line that is also a warning of the run
 
 
 def preflight(case: dict) -> list[str]:
@@ -80,16 +76,6 @@ def _scene(case):
     from ..scenes import registry as scenes
 
     return scenes()[case["case"]["kind"]]
-
-
-def engine_versions(case: dict) -> dict:
-    d = case["dem"]
-    out = {"python": platform.python_version(), **registry.versions(d["engine"], derived(case).executable)}
-    try:
-        out["os"] = " ".join(platform.freedesktop_os_release().get(k, "") for k in ("NAME", "VERSION_ID"))
-    except (OSError, AttributeError):
-        out["os"] = platform.platform()
-    return out
 
 
 def _crashed(summary, out, exc):
@@ -149,7 +135,7 @@ def _run(case, checks, out, quiet, resume=None):
         shutil.copy(case.source.path, out / "case.toml")
         (out / "case_used.toml").write_text(used_case_text(case), encoding="utf-8")
     else:  # the same run, continued: its earlier entries stay, the resumption is recorded
-        before = _previous_summary(out)
+        before = previous_summary(out)
         summary = {**before, **summary, "started": before.get("started")}
         summary.pop("error", None)
         summary.pop("fault_trace", None)
@@ -201,22 +187,13 @@ def _untrace_faults(out, trace):
 
 def _refuse_to_discard(out, case):
     """A stopped run of this very case that could continue is not wiped without being asked."""
-    if _previous_summary(out).get("status") in (None, "done"):
+    if previous_summary(out).get("status") in (None, "done"):
         return
     it = Checkpoints(out, case.source.path).resumable()
     if it is not None:
         raise UserError(f"the run of this case in {out} stopped at coupling iteration {it} "
-                        f"(summary.json says '{_previous_summary(out).get('status')}') and can continue: add "
+                        f"(summary.json says '{previous_summary(out).get('status')}') and can continue: add "
                         "--resume to continue it, or --fresh to discard it and start again.")
-
-
-def _previous_summary(out) -> dict:
-    import json
-
-    try:
-        return json.loads((Path(out) / "summary.json").read_text())
-    except (OSError, ValueError):
-        return {}
 
 
 def _run_scene(case, out, summary, quiet, resume=None):

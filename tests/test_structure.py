@@ -1,7 +1,9 @@
-"""The layout the architecture promises (docs/architecture.md): a small root of coupler/, and
+"""The layout the architecture promises (docs/architecture.md): a small root of coupler/,
 every per-kind fact inside the scene plug-ins (coupler/scenes/), so that a new scene touches its
-own module and one registration line."""
+own module and one registration line, and imports that run one way down the rooms, no cycle."""
 import ast
+import functools
+import re
 from pathlib import Path
 
 from coupler.scenes import registry
@@ -78,3 +80,214 @@ def test_no_per_kind_branch_outside_the_scene_plugins():
         for line, what in per_kind_branches(ast.parse(path.read_text()), kinds):
             bad.append(f"{rel}:{line}: {what}")
     assert not bad, "per-kind facts outside coupler/scenes/ (ask the plug-in instead):\n" + "\n".join(bad)
+
+
+# --------------------------------------------------------------------------- imports run one way
+ARCHITECTURE = ROOT.parent / "docs" / "architecture.md"
+# An import that breaks the order and waits for a file another change holds now; each must still be
+# there (the test says when one has gone: remove it here).
+WAITING = {
+    # sections.py reads the bed library's size limits from run/: they belong to the [dem] key they
+    # bound (case/sections.py), bed_library.py reading them from there
+    ("coupler.case.sections", "coupler.run.bed_library"),
+}
+
+
+def room_order(text: str) -> list[tuple[str, ...]]:
+    """The rooms of coupler/, highest first, from the first ``coupler/`` block of
+    docs/architecture.md: each line indented two spaces names a room (its folders `name/` and root
+    modules `name.py`, comma-separated, up to two spaces); deeper lines continue its description."""
+    block = text.split("```\ncoupler/\n", 1)[1].split("```", 1)[0]
+    rooms = []
+    for line in block.splitlines():
+        if line.startswith("  ") and not line.startswith("   "):
+            names = re.split(r"\s{2,}", line.strip())[0]
+            rooms.append(tuple(n.strip() for n in names.split(",")))
+    return rooms
+
+
+def room_of(rel: str, rooms) -> int | None:
+    """Rank of the room holding the module at ``rel`` (path in coupler/), 0 for the highest: the room
+    naming the file itself (scenes/__init__.py, errors.py) before the one naming its folder."""
+    folder = rel.split("/")[0] + "/" if "/" in rel else None
+    for want in (rel, folder):
+        for rank, names in enumerate(rooms):
+            if want in names:
+                return rank
+    return None
+
+
+@functools.cache
+def module_files(root: Path = ROOT) -> dict[str, Path]:
+    """Every module of the package at ``root`` by dotted name; a package is its __init__."""
+    out = {}
+    for p in sorted(root.rglob("*.py")):
+        parts = p.relative_to(root.parent).with_suffix("").parts
+        out[".".join(parts[:-1] if parts[-1] == "__init__" else parts)] = p
+    return out
+
+
+def _import_module_literal(node) -> str | None:
+    """The name in ``importlib.import_module("coupler.x")`` / ``import_module(...)`` / ``__import__(...)``."""
+    f = node.func
+    name = f.attr if isinstance(f, ast.Attribute) else f.id if isinstance(f, ast.Name) else None
+    if name in ("import_module", "__import__") and node.args and isinstance(node.args[0], ast.Constant) \
+            and isinstance(node.args[0].value, str):
+        return node.args[0].value
+    return None
+
+
+def imports_of(name: str, tree, is_package: bool, known) -> list[tuple[int, str]]:
+    """(line, module) of every import of one of ``known`` in the module ``name``: module-level and
+    inside functions, absolute and relative. ``import a.b`` and an import of a package count as
+    importing that module (a package: its __init__); ``from a import b`` counts as importing the
+    submodule a.b where b is one, else a; an import of a name inside a module, that module."""
+    here = name.split(".") if is_package else name.split(".")[:-1]
+    found = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            targets = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                base = ".".join([*here[:len(here) - node.level + 1], *([node.module] if node.module else [])])
+            subs = [f"{base}.{a.name}" for a in node.names if f"{base}.{a.name}" in known]
+            targets = subs if len(subs) == len(node.names) else [base, *subs]
+        elif isinstance(node, ast.Call) and _import_module_literal(node):
+            targets = [_import_module_literal(node)]
+        else:
+            continue
+        for t in targets:
+            while t and t not in known:
+                t = t.rpartition(".")[0]
+            if t and t != name:
+                found.append((node.lineno, t))
+    return found
+
+
+def import_graph(root: Path = ROOT) -> dict[str, dict[str, int]]:
+    """module -> {module it imports: first line}, over the package at ``root``."""
+    files = module_files(root)
+    graph = {}
+    for name, path in files.items():
+        edges = graph.setdefault(name, {})
+        for line, target in imports_of(name, ast.parse(path.read_text()), path.name == "__init__.py", files):
+            edges.setdefault(target, line)
+    return graph
+
+
+def cycles(graph) -> list[list[str]]:
+    """The strongly connected components of more than one module (Tarjan), each sorted."""
+    index, low, stack, on, out = {}, {}, [], set(), []
+
+    def visit(v):
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on.add(v)
+        for w in graph.get(v, ()):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                out.append(sorted(comp))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return sorted(out)
+
+
+def _rel(name: str) -> str:
+    """coupler.scenes.pipe.run -> scenes/pipe/run.py; a package -> its __init__.py."""
+    path = module_files()[name]
+    return path.relative_to(ROOT).as_posix()
+
+
+def test_the_import_reader_sees_every_form(tmp_path):
+    pkg = tmp_path / "coupler"
+    for f, src in {"__init__.py": "", "errors.py": "",
+                   "a/__init__.py": "from . import registry_name\n",
+                   "a/x.py": "from . import y, registry_name\nfrom ..errors import E\n",
+                   "a/y.py": "def f():\n    from coupler.b import z\n    import coupler.b\n",
+                   "b/__init__.py": "import importlib\nM = importlib.import_module('coupler.a.x')\n",
+                   "b/z.py": "import numpy\nfrom .. import errors\nfrom ..a.x import thing\n"}.items():
+        (pkg / f).parent.mkdir(parents=True, exist_ok=True)
+        (pkg / f).write_text(src)
+    g = import_graph(pkg)
+    assert g["coupler.a"] == {}  # a name of the package itself
+    assert set(g["coupler.a.x"]) == {"coupler.a.y", "coupler.a", "coupler.errors"}
+    assert set(g["coupler.a.y"]) == {"coupler.b.z", "coupler.b"}  # inside a function
+    assert set(g["coupler.b"]) == {"coupler.a.x"}  # importlib with a literal
+    assert set(g["coupler.b.z"]) == {"coupler.errors", "coupler.a.x"}
+    assert cycles(g) == [["coupler.a.x", "coupler.a.y", "coupler.b", "coupler.b.z"]]
+    rooms = room_order("```\ncoupler/\n  b/            high\n  a/, errors.py   low\n"
+                       "                  more words\n  a/x.py          a file's own room\n```\n")
+    assert rooms == [("b/",), ("a/", "errors.py"), ("a/x.py",)]
+    assert [room_of(r, rooms) for r in ("b/z.py", "a/y.py", "a/x.py", "errors.py", "c/q.py")] == [0, 1, 2, 1, None]
+
+
+def test_every_module_sits_in_a_room_of_the_stated_order():
+    rooms = room_order(ARCHITECTURE.read_text())
+    assert len(rooms) >= 10, rooms
+    homeless = [_rel(m) for m in module_files() if room_of(_rel(m), rooms) is None]
+    assert not homeless, f"modules in no room of docs/architecture.md's coupler/ block: {homeless}"
+    named = {n for names in rooms for n in names}
+    gone = [n for n in named if not (ROOT / n).exists()]
+    assert not gone, f"rooms in docs/architecture.md that coupler/ does not hold: {gone}"
+
+
+def test_imports_run_one_way_down_the_rooms():
+    """A module imports from its own room or the rooms below it (docs/architecture.md), never from
+    one above: module-level and function-level imports alike."""
+    rooms = room_order(ARCHITECTURE.read_text())
+    up, waiting = [], set()
+    for m, edges in import_graph().items():
+        for t, line in edges.items():
+            a, b = room_of(_rel(m), rooms), room_of(_rel(t), rooms)
+            if b < a:
+                if (m, t) in WAITING:
+                    waiting.add((m, t))
+                    continue
+                up.append(f"coupler/{_rel(m)}:{line} imports {t} ({', '.join(rooms[b])} above {', '.join(rooms[a])})")
+    assert not up, "imports from a room above the importer's (docs/architecture.md):\n" + "\n".join(sorted(up))
+    assert waiting == WAITING, f"no longer imported, remove from WAITING: {sorted(WAITING - waiting)}"
+
+
+def test_no_import_cycle_even_inside_functions():
+    graph = import_graph()
+    found = cycles(graph)
+    lines = []
+    for comp in found:
+        lines.append("a cycle through " + ", ".join(comp))
+        lines += [f"    coupler/{_rel(m)}:{graph[m][t]} imports {t}" for m in comp for t in graph[m] if t in comp]
+    assert not found, "import cycles (module-level or inside functions):\n" + "\n".join(lines)
+
+
+def test_the_layers_below_coupler_import_nothing_above_them():
+    """adapters/ and meshes/ stay below coupler/, meshes/ below adapters/ (docs/architecture.md)."""
+    layers = ("coupler", "adapters", "meshes")  # highest first
+    bad = []
+    for rank, layer in enumerate(layers[1:], 1):
+        for path in sorted((ROOT.parent / layer).rglob("*.py")):
+            for node in ast.walk(ast.parse(path.read_text())):
+                if isinstance(node, ast.Import):
+                    names = [a.name for a in node.names]
+                elif isinstance(node, ast.ImportFrom) and not node.level:
+                    names = [node.module]
+                elif isinstance(node, ast.Call) and _import_module_literal(node):
+                    names = [_import_module_literal(node)]
+                else:
+                    continue
+                bad += [f"{path.relative_to(ROOT.parent)}:{node.lineno} imports {n}" for n in names
+                        if n.split(".")[0] in layers[:rank]]
+    assert not bad, "imports from a layer above:\n" + "\n".join(bad)

@@ -188,3 +188,84 @@ def test_linearisation_validity_scan(strip):
     assert 0.045 < s_lim < 0.055
     assert s_lim == pytest.approx(closed["dead_end"], abs=1e-3)
     assert closed["idler"] < s_lim < closed["mid"]
+
+
+# -- the take-up: stations held along the belt, the length the sagging arc needs fed at the mean tension
+
+def _take_up_strip():
+    mat = ShellMaterial(E, E, E / 2, E / 2, E / 2, 0.0, THK, mass_per_area=Q0 / b / G_ACC)
+    m = plate_mesh(L, b, 0.05, "quad9")
+    X = m.nodes
+    left, right = np.where(abs(X[:, 0]) < 1e-9)[0], np.where(abs(X[:, 0] - L) < 1e-9)[0]
+    model = NonlinearShellModel(m, mat, [Support(left, (0, 1, 2)), Support(right, (0, 1, 2))], tension=T,
+                                gravity=(0, 0, -G_ACC), take_up=True)
+    F0 = model.self_weight_vector()[model.node_dofs[:, :3]]
+    return model, np.where(abs(X[:, 0] - L / 2) < 1e-9)[0], F0
+
+
+def take_up_sag(q):
+    """Mid-span sag of the inextensible string with both ends held (span L), load q per reference length
+    and the take-up's condition (mean 2nd Piola-Kirchhoff force along it = T): with H the horizontal force
+    and lambda the uniform stretch the take-up feeds, 1 + u_x' = lambda / sqrt(1 + (q X / H)^2) and
+        lambda (2 H / q) asinh(q L / (2 H)) = L,   (H / lambda) mean_X sqrt(1 + (q X / H)^2) = T,
+        w_mid = (lambda H / q) (sqrt(1 + (q L / (2 H))^2) - 1)."""
+    from scipy.optimize import fsolve
+
+    xg, wg = np.polynomial.legendre.leggauss(64)
+    x, w = xg * L / 2, wg * L / 2
+
+    def eqs(p):
+        H, lam = p
+        return [lam * (2 * H / q) * math.asinh(q * L / (2 * H)) / L - 1,
+                (H / lam) * np.sum(w * np.sqrt(1 + (q * x / H) ** 2)) / L / T - 1]
+    H, lam = fsolve(eqs, [T, 1.0], xtol=1e-14)
+    return (lam * H / q) * (math.sqrt(1 + (q * L / (2 * H)) ** 2) - 1)
+
+
+def test_take_up_strip_is_the_held_string_at_the_mean_tension():
+    """Up to a sag ratio of 10 %: the sag within 1e-3 of the closed form above (observed 1.7-2.4e-4: the
+    bending correction 8 EI/(T L^2) = 1.7e-4, as for the dead end), the mean membrane force along the belt
+    is N0 to round-off (the take-up's own equation; membrane_forces carries A eta and takes eps_t off),
+    the rolls carry the load and nothing along the belt (the take-up is what holds it)."""
+    model, mid, F0 = _take_up_strip()
+    for s in (0.01, 0.05, 0.10):
+        q = 8 * T * s / L
+        sol = model.solve(F0 * q / Q0)
+        w = -sol.u[mid, 2].mean()
+        assert abs(w / take_up_sag(q) - 1) < 1e-3, (s, w, take_up_sag(q))
+        mf = model.membrane_forces(sol)
+        assert np.average(mf.N[:, 0], weights=mf.area) == pytest.approx(T / b, rel=1e-9)
+        assert sol.reactions[:, 2].sum() == pytest.approx(q * L, rel=1e-9)
+        assert abs(sol.reactions[:, 0].sum()) < 1e-8 * q * L
+        assert sol.take_up_strain > 0  # the arc is longer than the span: the take-up fed it
+
+
+def test_the_error_bars_tangent_is_second_order_in_the_sample_s_deviation():
+    """solve_many linearises about the mean's nonlinear state: its error against a full solve of each
+    sample is of second order in the sample's deviation from the mean (a window's samples differ by a few
+    %): halving the deviation quarters the error (ratio 3-5 allowed for round-off), and at 4 % it is
+    below 1e-3 of the displacement."""
+    model, mid, F0 = _take_up_strip()
+    q = 8 * T * 0.05 / L
+    rng = np.random.default_rng(7)
+    shape = rng.standard_normal((3,) + F0.shape)
+    errs = []
+    for dev in (0.04, 0.02):
+        loads = [F0 * q / Q0 * (1 + dev * z) for z in shape]
+        fast = model.solve_many(loads)
+        full = [model.solve(f) for f in loads]
+        errs.append(max(np.abs(a.u - c.u).max() / np.abs(c.u).max() for a, c in zip(fast, full)))
+        for a, c in zip(fast, full):
+            assert a.reactions[:, 2].sum() == pytest.approx(c.reactions[:, 2].sum(), rel=1e-9)  # equilibrium exact
+    assert errs[0] < 1e-3 and 3.0 < errs[0] / errs[1] < 5.0, errs
+
+
+def test_friction_supports_are_refused_not_ignored():
+    mat = ShellMaterial(E, E, E / 2, E / 2, E / 2, 0.0, THK, mass_per_area=1.0)
+    m = plate_mesh(L, b, 0.1, "quad9")
+    left = np.where(abs(m.nodes[:, 0]) < 1e-9)[0]
+    right = np.where(abs(m.nodes[:, 0] - L) < 1e-9)[0]
+    up, across = np.tile([0.0, 0.0, 1.0], (len(right), 1)), np.tile([0.0, 1.0, 0.0], (len(right), 1))
+    with pytest.raises(NotImplementedError, match="friction"):  # a roll holding the belt by friction
+        NonlinearShellModel(m, mat, [Support(left, (0, 1, 2)), Support(right, direction=up, friction=0.3,
+                                                                       slide=across)], tension=T)

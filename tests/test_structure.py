@@ -86,11 +86,7 @@ def test_no_per_kind_branch_outside_the_scene_plugins():
 ARCHITECTURE = ROOT.parent / "docs" / "architecture.md"
 # An import that breaks the order and waits for a file another change holds now; each must still be
 # there (the test says when one has gone: remove it here).
-WAITING = {
-    # sections.py reads the bed library's size limits from run/: they belong to the [dem] key they
-    # bound (case/sections.py), bed_library.py reading them from there
-    ("coupler.case.sections", "coupler.run.bed_library"),
-}
+WAITING: set = set()  # upward imports allowed for now, each with why: none
 
 
 def room_order(text: str) -> list[tuple[str, ...]]:

@@ -7,7 +7,6 @@ from __future__ import annotations
 
 from adapters.interfaces import RAYLEIGH_LIMIT, RAYLEIGH_LIMIT_SOURCE
 
-from ..run import bed_library
 from .schema import Key, Section
 
 # Physical upper bounds shared by the case keys: past one a value is a typo, not a conveyor or a
@@ -102,11 +101,6 @@ DEM = Section("DEM run control.", {
     "spill_fraction_limit": Key(float, "stop when more than this fraction of the poured particles has gone over the "
                                 "belt's edges (at the start-up, or falling off now): an overloaded belt carries less "
                                 "than the case asks", default=0.01, gt=0.0, max=1.0),
-    # with dem.bed_cache (the conveyor's keys): coupler/run/bed_library.py, `coupler beds` lists and clears it
-    "bed_cache_limit": Key(float, "size limit of the whole bed library (scenes that keep beds: conveyor), over all "
-                           "its entries: after a bed is kept the least recently used ones are removed; none = the "
-                           f"environment variable {bed_library.LIMIT_ENV}, else {bed_library.DEFAULT_LIMIT:g} B",
-                           unit="B", default=None, gt=0.0, max=bed_library.MAX_LIMIT),
 })
 
 TRANSFER = Section("How DEM facet forces become FE nodal forces.", {

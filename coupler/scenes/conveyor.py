@@ -29,7 +29,7 @@ from meshes.belt_geometry import belt_mesh, radial_direction
 from ..baselines import analytic, shell_validity
 from ..case import belt_section
 from ..preflight import budget, membrane_check
-from ..run import dem_timing
+from ..run import bed_library, dem_timing
 from ..statistics import uncertainty
 from ..run.checkpoint import Checkpoints
 from ..coupling.fixed_point import FixedPointLoop
@@ -403,9 +403,13 @@ CONVEYOR_DEM = Section(DEM.doc, {
                        "kicked, relaxed) instead of a new pour: experimental, measured NOT equivalent to a pour "
                        "(biased loads, docs/performance.md), for benchmarks/bed_library.py; 'off' always pours",
                        default="exact", choices=("off", "exact", "remix")),
-    "bed_cache": Key(str, "folder of the bed library, absolute (delete it to clear the library); none = the environment "
-                     "variable COUPLER_BED_CACHE, else $XDG_CACHE_HOME/coupler/beds (~/.cache/coupler/beds); "
+    "bed_cache": Key(str, "folder of the bed library, absolute (`coupler beds` lists and clears it); none = the "
+                     "environment variable COUPLER_BED_CACHE, else $XDG_CACHE_HOME/coupler/beds (~/.cache/coupler/beds); "
                      "'off' (here or in COUPLER_BED_CACHE) disables the library", default=None),
+    "bed_cache_limit": Key(float, "size limit of the whole bed library, over all its entries: after a bed is kept the "
+                           "least recently used ones are removed; none = the environment variable "
+                           f"{bed_library.LIMIT_ENV}, else {bed_library.DEFAULT_LIMIT:g} B",
+                           unit="B", default=None, gt=0.0, max=bed_library.MAX_LIMIT),
 })
 CONVEYOR_COUPLING = Section(COUPLING.doc, {k: replace(v, auto=k in ("mode", "startup", "max_iterations", "relaxation",
                                                                      "relaxation_factor"))

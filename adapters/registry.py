@@ -14,7 +14,8 @@ from .engine_error import EngineError
 
 # name -> (module, class) implementing adapters.interfaces.DemEngine / Structure
 DEM_ENGINES = {"liggghts": ("adapters.liggghts_adapter", "LiggghtsDEM")}
-STRUCTURE_ENGINES = {"dolfinx_shell": ("adapters.dolfinx_shell", "ShellModel")}
+STRUCTURE_ENGINES = {"dolfinx_shell": ("adapters.dolfinx_shell", "ShellModel"),
+                     "dolfinx_shell_nonlinear": ("adapters.shell_nonlinear", "NonlinearShellModel")}
 
 
 def _load(table, name, what):

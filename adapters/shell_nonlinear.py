@@ -67,17 +67,25 @@ from petsc4py import PETSc
 
 from . import dolfinx_compat as compat
 from .dolfinx_shell import ShellModel, ShellSolution, _strains
+from .engine_error import EngineError
 
 
-class NewtonError(RuntimeError):
-    """Newton did not converge even with the smallest allowed load step."""
+class NewtonError(EngineError):
+    """Newton did not converge even with the smallest allowed load step: an engine error (one
+    paragraph, the run's status 'failed'), not a crash."""
+
+    def __init__(self, message):
+        super().__init__("DOLFINx (nonlinear shell)", message + ": the belt found no equilibrium under this load (a "
+                         "tension too low for the load, a bed that overloads the belt, or a load step the Newton "
+                         "iteration cannot follow); raise belt.tension, or run belt.shell_model = 'linear' to see "
+                         "the linearised answer")
 
 
 class NonlinearShellModel(ShellModel):
     """Green–Lagrange membrane variant of :class:`ShellModel`; see the module docstring."""
 
     def __init__(self, *args, rtol: float = 1e-10, max_iter: int = 25, n_steps: int = 1,
-                 min_step: float = 1.0 / 256, take_up: bool = False, **kwargs):
+                 min_step: float = 1.0 / 256, take_up: bool = False, warm_start: bool = True, **kwargs):
         super().__init__(*args, **kwargs)
         if self._unilateral is not None or self._k0 is not None or self._friction is not None:
             # the Newton solve is bilateral, frictionless and k0-free: refused rather than ignored
@@ -86,9 +94,9 @@ class NonlinearShellModel(ShellModel):
                                       "bilateral supports and ties work")
         t0 = time.perf_counter()
         self.rtol, self.max_iter, self.n_steps, self.min_step = rtol, max_iter, n_steps, min_step
-        self.take_up = bool(take_up)
+        self.take_up, self.warm_start = bool(take_up), bool(warm_start)
         self.c_eps_t = fem.Constant(self.msh, compat.SCALAR(0.0))
-        self.last_x, self.last_eps_t = None, 0.0
+        self.last_x, self.last_eps_t, self.last_f = None, 0.0, None
         self.w = fem.Function(self.V)
         u, th = ufl.split(self.w)
         v, ph = ufl.split(ufl.TestFunction(self.V))
@@ -186,13 +194,28 @@ class NonlinearShellModel(ShellModel):
 
     def _newton(self, x: np.ndarray, f: np.ndarray, scale: float, eps_t: float = 0.0):
         """Newton from (x, eps_t) for R_int(x) = f (and, with take-up, the take-up's equation);
-        returns (x, eps_t, iterations, |r|) or None if it fails."""
+        returns (x, eps_t, iterations, |r|) or None if it fails.
+
+        The tangent's LU is kept from the last iteration (of this or the last solve) while the
+        residual falls at least threefold per iteration (a coupling iteration's load is near the
+        last one's: its tangent is nearly exact, and a back-substitution costs ~1/30 of an
+        assembly and factorisation); else the tangent is built and factorised afresh."""
         x = x.copy()
+        fresh = not getattr(self, "_factored", False)
+        rn_prev = None
         for it in range(1, self.max_iter + 1):
             r = self._to_local(self._internal(x, eps_t) - f)
             r[self.bc_dofs] = 0.0
-            J = self._tangent(x, eps_t)
-            ksp = self._factor(J)
+            rn = np.linalg.norm(r)
+            if rn_prev is not None and rn > 0.3 * rn_prev:
+                fresh = True  # too slow with the kept tangent (or diverging): a new one
+            if fresh:
+                J = self._tangent(x, eps_t)
+                self._factor(J)
+                J.destroy()
+                self._factored, fresh = True, False
+                self._factored_at = it
+            ksp = self._nl_ksp
             d = self._back(ksp, -r)
             de = 0.0
             if d is not None and self.take_up:  # the bordered system, by elimination of d eps_t
@@ -203,19 +226,20 @@ class NonlinearShellModel(ShellModel):
                 else:
                     de = (-g - b @ d) / (self.c_t - b @ y2)
                     d = d - y2 * de
-            J.destroy()
             if d is None:
+                self._factored = False
                 return None
+            rn_prev = rn
             x += self._to_global(d)
             eps_t += de
             # converged when the increment is at round-off level of the displacement, or
             # the residual (before this step) already was at round-off of the load
-            rn = np.linalg.norm(r)
             small_t = abs(de) <= self.rtol * max(abs(eps_t), 1e-12)
             if small_t and (np.linalg.norm(d) <= self.rtol * max(np.linalg.norm(x), 1e-300) or rn <= self.rtol * scale):
                 r = self._to_local(self._internal(x, eps_t) - f)
                 r[self.bc_dofs] = 0.0
                 return x, eps_t, it, float(np.linalg.norm(r))
+        self._factored = False
         return None
 
     # ------------------------------------------------------------------ solve
@@ -226,21 +250,27 @@ class NonlinearShellModel(ShellModel):
     def solve(self, nodal_forces=None, self_weight: bool = False, initial=None) -> ShellSolution:
         """Geometrically nonlinear equilibrium under dead nodal forces (N, 3) [N] (+ self-weight).
 
-        ``initial``: optional (n_dofs,) start vector (e.g. ``model.last_x``), default u = 0 (and
-        eps_t = 0: the load is stepped from the unloaded state).
+        ``initial``: optional (n_dofs,) start vector; default the last solution (``warm_start``: a
+        coupling iteration's load is near the last one's, 2-4 Newton iterations instead of 7-11 from
+        u = 0 on the quick belt; the equilibrium does not depend on the start, to the Newton
+        tolerance), else u = 0 and eps_t = 0.
         """
+        start_load = None  # the load the start state is in equilibrium with: the steps go from it
+        if initial is None and self.warm_start and self.last_x is not None:
+            initial, start_load = self.last_x, self.last_f
         tm = {}
         t0 = time.perf_counter()
         f = self.load_vector(nodal_forces, self_weight)
-        scale = max(np.linalg.norm(self._to_local(f)), 1e-30)
         x = np.zeros(self.n_dofs) if initial is None else np.array(initial, float)
         eps_t = 0.0 if initial is None else float(self.last_eps_t)
+        f0 = np.zeros_like(f) if start_load is None else start_load
         lam, dlam = 0.0, 1.0 / max(1, int(self.n_steps))
         self.newton_log = []
         iters = 0
         while lam < 1.0 - 1e-14:
             step = min(dlam, 1.0 - lam)
-            out = self._newton(x, (lam + step) * f, scale * (lam + step), eps_t)
+            target = f0 + (lam + step) * (f - f0)
+            out = self._newton(x, target, max(np.linalg.norm(self._to_local(target)), 1e-30), eps_t)
             if out is None:
                 if step <= self.min_step:
                     raise NewtonError(f"Newton failed at load factor {lam + step:.4g} (step {step:.3g})")
@@ -253,7 +283,7 @@ class NonlinearShellModel(ShellModel):
         tm["newton"] = time.perf_counter() - t0
         tm["newton_iterations"] = iters
         tm["load_steps"] = len(self.newton_log)
-        self.last_x, self.last_eps_t = x, eps_t
+        self.last_x, self.last_eps_t, self.last_f = x, eps_t, f
         t0 = time.perf_counter()
         sol = self._solution_at(x, eps_t, f, tm)
         tm["reactions"] = time.perf_counter() - t0
@@ -282,6 +312,7 @@ class NonlinearShellModel(ShellModel):
         f0 = np.mean(F, axis=0)
         J = self._tangent(x0, e0)
         ksp = self._factor(J)
+        self._factored = True
         B = np.stack([self._to_local(f - f0) for f in F], axis=1)
         B[self.bc_dofs] = 0.0
         Y = self._multi_solve(ksp.getPC().getFactorMatrix(), B)

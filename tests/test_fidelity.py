@@ -97,14 +97,19 @@ def test_pinned_keys_are_kept_and_shown_beside_the_rule(tmp_path):
     assert case["dem"]["timestep"] == pytest.approx(0.7 * RAYLEIGH_LIMIT * t_r, rel=0.1)
 
 
-def test_a_belt_past_the_linear_range_is_refused_before_the_run(tmp_path):
+def test_a_belt_past_the_linear_range_gets_the_nonlinear_shell_or_is_refused_before_the_run(tmp_path):
     # 1.5 m pitch at 1 kN: the run-time guard stopped this belt past 3.3 % of the pitch
-    # (tests/test_conveyor.py); the FE prediction under the bulk at rest refuses it before.
+    # (tests/test_conveyor.py); 'auto' now runs it with the nonlinear shell (its range 10 %), and
+    # refuses it before the run where the case pins the linear one.
     text = with_keys(SEED, belt__pitch="1.5", belt__tension="1.0e3")
+    case = load_case(write(tmp_path, text))
+    assert case["belt"]["shell_model"] == "nonlinear"
+    why = next(c["reason"] for c in case.fidelity["choices"] if c["key"] == "belt.shell_model")
+    assert "linear shell's range" in why
     with pytest.raises(CaseError) as err:
-        load_case(write(tmp_path, text))
+        load_case(write(tmp_path, with_keys(text, belt__shell_model='"linear"'), "pinned"))
     msg = str(err.value)
-    assert "belt.tension" in msg and "linear" in msg and "fidelity" in msg
+    assert "belt.tension" in msg and "linear" in msg and "belt.shell_model = 'nonlinear'" in msg
     # 'fixed' runs it as written (the run-time guard stops it later): only the keys are missing
     with pytest.raises(CaseError) as err:
         load_case(write(tmp_path, with_keys(text, case__fidelity='"fixed"'), "f"))

@@ -25,6 +25,11 @@ from __future__ import annotations
 
 from .analytic import catenary_sag, string_sag
 
+# The geometrically nonlinear shell (adapters/shell_nonlinear.py) follows the exact strings of its
+# two boundary conditions (the dead end; the held ends with the take-up) within 2.4e-4 up to a sag
+# of 10 % of the span (tests/test_shell_nonlinear.py): its tested range, past which a run stops.
+NONLINEAR_SAG_RATIO = 0.10
+
 
 def linearisation_error(sag_ratio: float, tension_at: str = "idler") -> float:
     """Relative error sag_lin / sag_exact - 1 of the linearised model at sag ratio q a/(8 T)."""

@@ -72,19 +72,20 @@ def assess(mf, belt: dict) -> dict:
     return out
 
 
-def describe(state: dict, tension: float) -> str:
+def describe(state: dict, tension: float, shell_model: str = "linear") -> str:
     a = state["along_belt"]
+    which = ("the linear shell, linearised about the pre-tension," if shell_model == "linear" else
+             "the nonlinear shell, which has no wrinkling model,")
     return (f"the membrane force along the belt turns compressive: {a['N_per_m']:.0f} N/m at the "
             f"{a['where']}, against the pre-tension's {state['prestress_N_per_m']:.0f} N/m (belt.tension = "
-            f"{tension:g} N); a belt creases or wrinkles there, and the linear shell, linearised about the "
-            "pre-tension, does not describe that state")
+            f"{tension:g} N); a belt creases or wrinkles there, and {which} does not describe that state")
 
 
 def check(mf, belt: dict) -> dict:
     """``assess``, raising StabilityError when strongly compressive (the rule in the module doc)."""
     state = assess(mf, belt)
     if state["verdict"] == "strongly compressive":
-        raise StabilityError(describe(state, belt["tension"]) + f". The compression exceeds "
+        raise StabilityError(describe(state, belt["tension"], belt.get("shell_model", "linear")) + f". The compression exceeds "
                              f"{ERROR_FRACTION:g} x the pre-tension's membrane force: the answer would be wrong "
                              "there. Raise belt.tension (the seed's scene compresses below 8.9 kN, "
                              "docs/stability/low_tension.md) or reduce bulk.cross_section")

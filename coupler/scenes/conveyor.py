@@ -51,6 +51,8 @@ from .conveyor_report import TABLE1_KEYS, bearing_files, idler_loads, mid_sag, r
 # Sag ratio up to which the linearised shell is within 1 % of the catenary (tension at the
 # idlers, coupler/baselines/shell_validity.py): past it the run stops rather than report a wrong sag.
 LINEAR_SAG_RATIO = shell_validity.sag_ratio_limit(0.01, "idler")
+NONLINEAR_SAG_RATIO = shell_validity.NONLINEAR_SAG_RATIO
+SHELL_MODELS = ("linear", "nonlinear", "nonlinear_take_up")
 
 
 def particle_count(case) -> int:
@@ -144,8 +146,15 @@ def build_model(case):
     b = case["belt"]
     bm = belt_mesh(b["width"], b["pitch"], b["spans"], b["troughing_angle_deg"], b["centre_roll"], gap=b["roll_gap"],
                    h=b["element_size"], layer=b["idler_layer"], cell_type=b["cell_type"])
-    model = registry.make_structure("dolfinx_shell", bm.mesh, section(case), supports(case, bm),
-                                    tension=b["tension"], axis=(1, 0, 0), width=b["width"], ties=periodic_ties(bm))
+    kind = b["shell_model"] if b["shell_model"] in SHELL_MODELS else "linear"  # auto's prediction: the linear one
+    sup, extra = supports(case, bm), {}
+    if kind != "linear":
+        extra = {"take_up": kind == "nonlinear_take_up"}
+        if extra["take_up"] and bm.n_spans > 1:  # the rolls hold the belt along x at every station
+            sup += [Support(bm.station_nodes(k), (0,)) for k in (0, bm.n_spans)]
+    model = registry.make_structure("dolfinx_shell" if kind == "linear" else "dolfinx_shell_nonlinear", bm.mesh,
+                                    section(case), sup, tension=b["tension"], axis=(1, 0, 0), width=b["width"],
+                                    ties=periodic_ties(bm), **extra)
     return bm, model
 
 
@@ -172,6 +181,7 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False, resume: dict 
         mesh, sec = bm.mesh, model.section
         belt_only = model.solve(np.zeros_like(mesh.nodes), self_weight=True)
     summary["fe"] = {"dofs": model.n_dofs, "cells": mesh.n_cells, "timings_s": model.timings,
+                     "shell_model": b["shell_model"],
                      "bending_length_m": sec.bending_length(b["tension"], b["width"]),
                      "belt_weight_N": float(-model.weight[2])}
     summary["belt_section"] = belt_section.describe(sec, b["tension"], b["width"])
@@ -181,13 +191,21 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False, resume: dict 
         loads = idler_loads(sol.reactions, mesh.nodes, bm)
         return {"bearing_loads_middle_N": {k: loads[k] for k in TABLE1_KEYS}, "sag_mid_m": mid_sag(mesh, sol.u, a)}
 
+    linear = b["shell_model"] == "linear"
+
     def guard(sol):
         sag = mid_sag(mesh, sol.u, a)
-        if sag / a > LINEAR_SAG_RATIO:
+        if linear and sag / a > LINEAR_SAG_RATIO:
             raise StabilityError(
                 f"the belt sags {100 * sag / a:.1f} % of the pitch, beyond the linear shell's measured range of "
                 f"{100 * LINEAR_SAG_RATIO:.1f} % (1 % error against the catenary, coupler/baselines/shell_validity.py): raise "
-                f"belt.tension (now {b['tension']:g} N) or shorten belt.pitch; the answer would be wrong by more")
+                f"belt.tension (now {b['tension']:g} N), shorten belt.pitch, or set belt.shell_model = 'nonlinear'; "
+                "the answer would be wrong by more")
+        if not linear and sag / a > NONLINEAR_SAG_RATIO:
+            raise StabilityError(
+                f"the belt sags {100 * sag / a:.1f} % of the pitch, beyond the nonlinear shell's tested range of "
+                f"{100 * NONLINEAR_SAG_RATIO:.0f} % (tests/test_shell_nonlinear.py): raise belt.tension (now "
+                f"{b['tension']:g} N) or shorten belt.pitch")
         membrane_check.check(model.membrane_forces(sol), b)  # strong compression along the belt stops the run
 
     problem = ShellWallProblem(case, mesh, scene, timers, offset=derived(case).belt_thickness / 2, observe=observe, guard=guard)
@@ -324,7 +342,7 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False, resume: dict 
         prog.say("NOTE: " + n)
     membrane = membrane_check.assess(model.membrane_forces(res.solution), b)
     if membrane["verdict"] != "tension":
-        warnings.append(membrane_check.describe(membrane, b["tension"]))
+        warnings.append(membrane_check.describe(membrane, b["tension"], b["shell_model"]))
         prog.say("WARNING: " + warnings[-1])
     with timers.phase("io"):
         results.write(out, report(case, summary, bm, model, res, belt_only, parts, unc))
@@ -355,6 +373,14 @@ BELT = Section("Belt and idlers: a periodic cell of `spans` spans between three-
     "idler_layer": Key(float, "length of the refined layer at each idler (4 elements; at least half "
                        "belt.element_size)", unit="m", min=MIN_LAYER, max=MAX_LAYER, auto=True),
     "cell_type": Key(str, "FE element type", default="quad9", choices=("triangle6", "quad9")),
+    # docs/shell-theory.md, 'Beyond the linear shell': which one, and what the two nonlinear ones bound
+    "shell_model": Key(str, "the FE belt: 'linear' (linearised about the pre-tensioned shape, measured range: a sag "
+                       "of 3.3 % of the pitch), 'nonlinear' (Green-Lagrange membrane, large rotations; the end "
+                       "stations free along the belt: each strip's sagging arc fed by the take-up on its own, the "
+                       "softer bound) or 'nonlinear_take_up' (every station held along the belt, one take-up strain "
+                       "for the whole belt: a strip that sags more stretches against the others, the stiffer "
+                       "bound); the nonlinear ones with roll_support 'radial' or 'fixed'", default="linear",
+                       choices=SHELL_MODELS, auto=True),
     "roll_support": Key(str, "belt on a roll: 'radial' (roll pushes along its radius only, belt free "
                         "along the roll axis), 'friction' (held along the axis by Coulomb friction, "
                         "belt.roll_friction) or 'fixed' (held along the axis, bonded)", default="radial",
@@ -448,6 +474,10 @@ def check_inputs(path, c):
     check_seed(path, "bulk.seed", c["bulk"]["seed"])
     b, m = c["belt"], c["bulk"]
     belt_section.check(path, c["belt_section"], b)  # a construction's thickness: derived(case).belt_thickness
+    if b["shell_model"] in SHELL_MODELS[1:] and b["roll_support"] == "friction":
+        raise CaseError(path, "belt.shell_model", b["shell_model"], "'linear' with belt.roll_support = 'friction' (the "
+                        "nonlinear shell's Newton solve has no Coulomb friction supports yet), or roll_support "
+                        "'radial' or 'fixed'")
     # The wing rolls must meet the belt. The centre roll is named if it is too long even with a typical
     # gap (the default), the gap if it is the wider one's fault.
     gap = min(b["roll_gap"], BELT.keys["roll_gap"].default)

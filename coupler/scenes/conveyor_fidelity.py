@@ -188,23 +188,36 @@ def choose(path, case, ch, build_model) -> None:
            f"the bending length sqrt(D11/N0) = {lam:.3f} m, the boundary layer where the belt bends over a roll "
            "(resolved by 4 elements)")
 
-    sag = predicted_fe_sag(case, build_model)
+    sag = predicted_fe_sag(case, build_model)  # the linear FE's: it sags more than the nonlinear one
     limit = shell_validity.sag_ratio_limit(0.01, "idler")
-    if sag / b["pitch"] > limit:
+    far = shell_validity.NONLINEAR_SAG_RATIO
+    ratio = sag / b["pitch"]
+    if ratio > far:
+        raise CaseError(path, "belt.tension", b["tension"],
+                        f"a tension at which the belt sags less than {100 * far:.0f} % of the pitch, the nonlinear "
+                        "shell's tested range (tests/test_shell_nonlinear.py)",
+                        f"a predicted sag of {1e3 * sag:.1f} mm = {100 * ratio:.1f} % of the pitch (the FE "
+                        "belt under the bulk's weight at rest); raise belt.tension or shorten belt.pitch")
+    beyond = ratio * RUN_OVER_PREDICTED_SAG > limit
+    shell = ch.set("belt.shell_model", "nonlinear" if beyond else "linear",
+                   (f"the run may pass the linear shell's range ({100 * limit:.1f} % of the pitch): the coupled runs "
+                    f"of the scene corpus sagged up to {RUN_OVER_PREDICTED_SAG:g} x the at-rest prediction, "
+                    f"{100 * RUN_OVER_PREDICTED_SAG * ratio:.1f} % here; the nonlinear shell (large rotations, the "
+                    f"end stations free along the belt) follows the exact string to {100 * far:.0f} %; "
+                    "docs/shell-theory.md for what it changes" if beyond else
+                    f"the run stays inside the linear shell's range ({100 * limit:.1f} % of the pitch) even at "
+                    f"{RUN_OVER_PREDICTED_SAG:g} x the at-rest prediction ({100 * RUN_OVER_PREDICTED_SAG * ratio:.1f} "
+                    "%), where it costs a back-substitution per solve"))
+    if shell == "linear" and ratio > limit:
         raise CaseError(path, "belt.tension", b["tension"],
                         f"a tension at which the belt sags less than {100 * limit:.1f} % of the pitch, the linear "
                         f"shell's measured range (1 % error against the catenary, coupler/baselines/shell_validity.py)",
-                        f"a predicted sag of {1e3 * sag:.1f} mm = {100 * sag / b['pitch']:.1f} % of the pitch (the FE "
+                        f"a predicted sag of {1e3 * sag:.1f} mm = {100 * ratio:.1f} % of the pitch (the FE "
                         "belt under the bulk's weight at rest); raise belt.tension or shorten belt.pitch, or set "
-                        "case.fidelity = 'fixed' to run and be stopped at the first iteration past the range")
+                        "belt.shell_model = 'nonlinear'")
     ch.note("belt.tension", f"predicted mid-span sag {1e3 * sag:.1f} mm (FE under the bulk's weight at rest; string "
-            f"{1e3 * pred['string_m']:.1f} mm), {100 * sag / b['pitch']:.2f} % of the pitch; the linear shell holds "
-            f"to {100 * limit:.1f} %")
-    if sag * RUN_OVER_PREDICTED_SAG / b["pitch"] > limit:
-        ch.note("belt.tension", f"the run may stop at the linear shell's range: the coupled runs of the scene corpus "
-                f"sagged up to {RUN_OVER_PREDICTED_SAG:g} x this prediction (the most on belts faster than 3 m/s; "
-                f"docs/scene_corpus.md), {100 * RUN_OVER_PREDICTED_SAG * sag / b['pitch']:.1f} % of the pitch here; "
-                "raise belt.tension or shorten belt.pitch to be sure", warning=True)
+            f"{1e3 * pred['string_m']:.1f} mm), {100 * ratio:.2f} % of the pitch; the {shell} shell holds "
+            f"to {100 * (limit if shell == 'linear' else far):.1f} %")
     two_way = sag > ONE_WAY_SAG_PER_RADIUS * r
     mode = ch.set("coupling.mode", "two-way" if two_way else "one-way",
                   (f"the predicted sag ({1e3 * sag:.1f} mm) exceeds {ONE_WAY_SAG_PER_RADIUS:g} particle radius "

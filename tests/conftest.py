@@ -12,6 +12,19 @@ sys.path.insert(0, str(ROOT))
 os.environ["COUPLER_BED_CACHE"] = "off"
 
 
+def need(tool: str) -> str:
+    """The path of an engine a test needs. The project installs its engines (./setup.sh): a missing
+    one fails the test that needs it, saying how to fix it, instead of skipping it."""
+    import shutil
+
+    path = shutil.which(tool)
+    if path is None:
+        pytest.fail(f"'{tool}' is not on PATH: ./setup.sh installs it (Debian package "
+                    f"{ {'liggghts': 'liggghts', 'mpirun': 'openmpi-bin'}.get(tool, tool) }); a missing engine "
+                    "fails the tests that need it, it does not skip them")
+    return path
+
+
 def run_cli(*args, cwd=None, timeout=900):
     """Run the coupler CLI as a user would: a separate interpreter."""
     env = dict(os.environ, PYTHONPATH=str(ROOT))

@@ -2,9 +2,9 @@
 MPI_ABORT on a wall with collapsed facets. The EngineError then says so and points at the
 input block it ran and the last wall file it read (its 'Reading STL file' line), not only
 "the DEM run reported an error". A real LIGGGHTS for the segfault; a fake for MPI_ABORT."""
-import shutil
-
 import pytest
+
+from conftest import need
 
 from adapters.engine_error import EngineError
 from adapters.liggghts_process import LiggghtsProcess
@@ -27,8 +27,8 @@ timestep 1e-5""".splitlines()
 FACET = "facet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 1 1 0\nendloop\nendfacet\n"
 
 
-@pytest.mark.skipif(shutil.which("liggghts") is None, reason="needs LIGGGHTS")
 def test_a_segfault_on_a_truncated_wall_names_the_wall_and_the_block(tmp_path):
+    need("liggghts")
     work = tmp_path / "dem"
     proc = LiggghtsProcess(work, "liggghts", silence_timeout=60.0)
     proc.run_block("setup", SETUP)

@@ -9,6 +9,8 @@ import subprocess
 import numpy as np
 import pytest
 
+from conftest import need
+
 from meshes.shape_functions import shape
 from meshes.facets import FacetError, FacetMesh, facet_orientation, facets_from_mesh, validate_facets
 from meshes.gmsh_io import read_gmsh, write_gmsh
@@ -154,9 +156,9 @@ run 0
     return int(hits[-1])
 
 
-@pytest.mark.skipif(not (os.path.exists(LIGGGHTS) or shutil.which("liggghts")), reason="no liggghts")
 @pytest.mark.parametrize("binary,per_element", [(False, False), (True, False), (False, True)])
 def test_liggghts_reads_all_facets(tmp_path, binary, per_element):
+    need("liggghts")
     m = plate_mesh(1.0, 0.5, 0.1, "quad8", distort=0.2)
     f = facets_from_mesh(m, "fine", offset=0.002)
     validate_facets(f, box=[[-0.1, 1.1], [-0.1, 0.6], [-0.1, 0.1]], mesh=m)

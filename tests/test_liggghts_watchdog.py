@@ -9,6 +9,8 @@ import time
 
 import pytest
 
+from conftest import need
+
 from adapters.engine_error import EngineError
 from adapters.liggghts_process import LiggghtsProcess, liggghts_version
 
@@ -126,8 +128,8 @@ def test_bad_timeout_rejected(tmp_path):
         LiggghtsProcess(tmp_path / "run", fake(tmp_path, ECHO), silence_timeout=-1)
 
 
-@pytest.mark.skipif(shutil.which("mpirun") is None, reason="needs mpirun (openmpi-bin)")
 def test_silent_mpirun_ranks_are_killed(tmp_path):
+    need("mpirun")
     exe = fake(tmp_path, 'echo "rank up"\necho $$ > "$PWD/rank.$OMPI_COMM_WORLD_RANK.pid"\n'
                          "exec sleep 600\n")
     work = tmp_path / "run"
@@ -139,8 +141,8 @@ def test_silent_mpirun_ranks_are_killed(tmp_path):
         assert gone(read_pid(work / f"rank.{r}.pid"))
 
 
-@pytest.mark.skipif(shutil.which("liggghts") is None, reason="needs the liggghts binary")
 def test_real_liggghts_hang_is_killed(tmp_path):
+    need("liggghts")
     """The real binary, held up by `shell sleep` (prints nothing while it waits)."""
     proc = LiggghtsProcess(tmp_path / "run", "liggghts", silence_timeout=1.0)
     proc.run_block("ok", ['print "hello"'])
@@ -152,8 +154,7 @@ def test_real_liggghts_hang_is_killed(tmp_path):
 
 
 def test_version_from_the_binary():
-    if shutil.which("liggghts") is None:
-        pytest.skip("needs the liggghts binary")
+    need("liggghts")
     v = liggghts_version()
     assert v is not None and "3.8" in v
     assert liggghts_version(shutil.which("liggghts")) == v
@@ -181,8 +182,8 @@ def test_launcher_command_lines():
             launch_command("srun", 2)
 
 
-@pytest.mark.skipif(shutil.which("mpirun") is None, reason="needs mpirun (openmpi-bin)")
 def test_launcher_arguments_reach_mpirun(tmp_path):
+    need("mpirun")
     """Two ranks under mpirun with arguments of the case (a hostfile naming this machine):
     each rank runs and the blocks come back as before. Rank 0 answers a block only once rank 1
     has written its file (as LIGGGHTS' ranks meet in every run): without that, rank 0 could end

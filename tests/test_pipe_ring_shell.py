@@ -28,10 +28,7 @@ import math
 import numpy as np
 import pytest
 
-dolfinx_shell = pytest.importorskip("adapters.dolfinx_shell")
-interfaces = pytest.importorskip("adapters.interfaces")
-if not hasattr(interfaces, "Tie"):
-    pytest.skip("the shell adapter has no ties yet (unilateral supports, Tie, forming)", allow_module_level=True)
+from adapters import dolfinx_shell, interfaces  # noqa: E402  (the project installs DOLFINx: ./setup.sh)
 
 from coupler.scenes.pipe.geometry import ring_mesh  # noqa: E402
 from coupler.scenes.pipe.ring import ring_solution  # noqa: E402

@@ -29,7 +29,6 @@ import threading
 import time
 from pathlib import Path
 
-from .run_folder import record_dead_run
 from .watched import ENV
 
 FORWARDED = ("SIGINT", "SIGTERM", "SIGHUP", "SIGABRT")
@@ -128,6 +127,15 @@ def supervise(argv: list[str], out: Path | None) -> int:
     return code if code >= 0 else 128 + (-code)
 
 
+def _status(path: Path):
+    import json
+
+    try:
+        return json.loads(path.read_text()).get("status")
+    except (OSError, ValueError, AttributeError):
+        return None
+
+
 def _say(text: str) -> None:
     try:
         print(text, file=sys.stderr, flush=True)
@@ -137,8 +145,10 @@ def _say(text: str) -> None:
 
 def _record(out: Path | None, code: int, last_words: str, seconds: float) -> str | None:
     """The run's record when the child left summary.json at 'running': written as 'crashed'."""
-    if out is None:
-        return None
+    if out is None or _status(Path(out) / "summary.json") != "running":
+        return None  # the run recorded its own end (or never started one)
+    from .run_folder import record_dead_run  # only now: it loads numpy (0.1 s), which a run that ended well never needs
+
     how = how_it_ended(code)
     said = record_dead_run(out, how, last_words=last_words, watched=True)
     if said is None:

@@ -221,3 +221,15 @@ def test_a_bad_limit_in_the_environment_is_one_clear_paragraph(tmp_path):
     res = _beds(tmp_path / "lib", **{bl.LIMIT_ENV: "a lot"})
     assert res.returncode == 2 and res.stderr.startswith(f"error: the environment variable {bl.LIMIT_ENV} = 'a lot'")
     assert "Traceback" not in res.stderr and res.stderr.count("\n") == 1 and "5G" in res.stderr
+
+
+def test_a_bad_limit_in_the_environment_is_said_by_check_before_any_engine(tmp_path):
+    """`coupler check` (and so a run's pre-flight) names the variable: the run does not start LIGGGHTS first."""
+    import os
+    import subprocess
+    import sys
+
+    env = dict(os.environ, PYTHONPATH=str(ROOT), COUPLER_BED_CACHE=str(tmp_path / "beds"), COUPLER_BED_CACHE_LIMIT="lots")
+    res = subprocess.run([sys.executable, "-m", "coupler", "check", str(ROOT / "cases" / "three_idlers_quick")],
+                         capture_output=True, text=True, env=env, timeout=300)
+    assert res.returncode == 2 and "COUPLER_BED_CACHE_LIMIT = 'lots'" in res.stderr and "Traceback" not in res.stderr

@@ -498,6 +498,7 @@ def check_inputs(path, c):
     if cache is not None and cache.strip().lower() != "off" and not Path(cache).expanduser().is_absolute():
         # a bed's case file lives elsewhere (coupler/run/beds.py): a relative folder would move with it
         raise CaseError(path, "dem.bed_cache", cache, "an absolute folder, or 'off'")
+    bed_library.resolve_limit(c["dem"]["bed_cache_limit"])  # a bad COUPLER_BED_CACHE_LIMIT is said by check, not after LIGGGHTS starts
     _check_capacity(path, c)
 
 

@@ -73,3 +73,18 @@ def test_the_liggghts_adapter_has_every_verb_of_the_protocol():
     for name in verbs:
         proto, real = inspect.signature(getattr(DemEngine, name)), inspect.signature(getattr(LiggghtsDEM, name))
         assert list(proto.parameters) == list(real.parameters), name
+
+
+@pytest.mark.parametrize("damage", ["truncated", "foreign", "not a pickle", "empty"])
+def test_a_damaged_or_foreign_checkpoint_is_a_clear_refusal(tmp_path, damage):
+    """A kill while the state file is replaced cannot leave it half written (it is renamed into place),
+    but a disk or a user can: each of these is one UserError naming the file, never a traceback."""
+    cp, _ = _points(tmp_path)
+    cp.save(State(1), FakeDem(cp.folder), {})
+    raw = cp.path.read_bytes()
+    cp.path.write_bytes({"truncated": raw[: len(raw) // 2], "foreign": pickle.dumps(["not", "a", "checkpoint"]),
+                         "not a pickle": b"summary: running\n", "empty": b""}[damage])
+    with pytest.raises(UserError) as err:
+        cp.load()
+    assert str(cp.path) in str(err.value) and "without --resume" in str(err.value)
+    assert cp.resumable() is None

@@ -136,3 +136,24 @@ def killed_and_resumed(case_dir, out, until, timeout=600):
     assert not [q for q in victims if os.path.exists(f"/proc/{q}") and "zombie" not in
                 open(f"/proc/{q}/status").read().lower()]
     return json.loads((Path(out) / "summary.json").read_text())
+
+
+def one_run_study(folder, case_dir, results, key, values):
+    """A study of ``case_dir`` over ``key`` = ``values`` whose first run's results folder is a copy of
+    ``results`` (a real run's), the others not run; collected. Returns (rows of study.csv, study.html)."""
+    import csv
+    import shutil
+
+    from coupler.study.collect import collect
+    from coupler.study.spec import load_study
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "study.toml").write_text(f'[study]\nbase = "{Path(case_dir) / "case.toml"}"\n[axes]\n"{key}" = {values!r}\n')
+    study = load_study(folder)
+    first = study.run_dir(study.runs[0]) / "results"
+    first.parent.mkdir(parents=True)
+    shutil.copytree(results, first)
+    collect(folder)
+    with open(folder / "study.csv") as fh:
+        return list(csv.DictReader(fh)), (folder / "study.html").read_text()

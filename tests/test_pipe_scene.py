@@ -381,3 +381,25 @@ def test_a_killed_pipe_run_resumes_to_the_uninterrupted_numbers(quick_pipe, tmp_
         assert s["metrics"][k] == pytest.approx(ref["metrics"][k], rel=1e-9), k
     assert s["metrics"]["roll_contact_N"] == pytest.approx(ref["metrics"]["roll_contact_N"], rel=1e-9)
     assert s["dem"]["particles_at_start"] == ref["dem"]["particles_at_start"]
+
+
+def test_a_pipe_study_collects_the_pipe_s_own_outputs(quick_pipe, tmp_path):
+    """A study of the pipe (its first run the real quick run's folder, the second not run): study.csv
+    has the pipe's columns (sag, ovality, every roll's contact force with its SE, as the run names its
+    rolls), not the conveyor's bearing loads; the page shows them, a chart is drawn against the axis."""
+    from conftest import one_run_study
+
+    out, s = quick_pipe
+    rows, page = one_run_study(tmp_path / "study", QUICK, out, "belt.tension", [30.0e3, 35.0e3])
+    first, second = rows
+    m = s["metrics"]
+    assert first["status"] == "done" and second["status"] == "not run"
+    assert float(first["sag_mid [m]"]) == pytest.approx(m["sag_mid_m"], rel=1e-12)
+    assert float(first["ovality_mid_se [-]"]) == pytest.approx(m["ovality_mid_se"], rel=1e-12)
+    for k, v in m["roll_contact_N"].items():
+        assert float(first[f"roll_contact_{k} [N]"]) == pytest.approx(v, rel=1e-12, abs=1e-12)
+        assert float(first[f"roll_contact_{k}_se [N]"]) == pytest.approx(m["roll_contact_se_N"][k], rel=1e-12, abs=1e-12)
+        assert second[f"roll_contact_{k} [N]"] == ""
+    assert not any(c.startswith(("Fr2a", "flexure")) for c in first)
+    assert "roll_contact_s0_r0 [N]" in page and f"{m['roll_contact_N']['s0_r0']:.1f}" in page
+    assert (tmp_path / "study" / "study_belt.tension.png").stat().st_size > 10_000

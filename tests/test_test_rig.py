@@ -128,3 +128,24 @@ def test_a_killed_rig_run_resumes_to_the_uninterrupted_numbers(rig, tmp_path):
     for k, v in ref["metrics"].items():
         if isinstance(v, float):
             assert s["metrics"][k] == pytest.approx(v, rel=1e-9, abs=1e-12), k
+
+
+def test_a_rig_study_collects_the_rig_s_own_outputs(rig, tmp_path):
+    """A study of the rig (its first run the real quick run's folder): study.csv has the rig's columns
+    (the largest sag with its SE beside the string and the channel beam that bracket it, the frames'
+    vertical force, the balances), not the conveyor's; the page and a chart show them."""
+    from conftest import one_run_study
+
+    out, s = rig
+    rows, page = one_run_study(tmp_path / "study", CASE, out, "belt.tension", [10.0e3, 15.0e3])
+    first = rows[0]
+    m, cf = s["metrics"], s["closed_forms"]["loaded"]
+    assert first["status"] == "done" and rows[1]["status"] == "not run"
+    assert float(first["sag_max [m]"]) == pytest.approx(m["sag_max_m"], rel=1e-12)
+    assert float(first["sag_max_se [m]"]) == pytest.approx(m["sag_max_se_m"], rel=1e-12)
+    assert float(first["sag_channel_beam [m]"]) <= float(first["sag_max [m]"]) <= float(first["sag_string [m]"]) * 1.5
+    assert float(first["frame_vertical [N]"]) == pytest.approx(m["frame_vertical_N"], rel=1e-12)
+    assert float(first["sag_string [m]"]) == pytest.approx(cf["string_m"], rel=1e-12)
+    assert not any(c.startswith(("Fr2a", "sag_mid_span", "flexure")) for c in first)
+    assert "sag_max [mm]" in page and f"{1e3 * m['sag_max_m']:.2f}" in page
+    assert (tmp_path / "study" / "study_belt.tension.png").stat().st_size > 10_000

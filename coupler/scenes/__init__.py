@@ -31,6 +31,24 @@ class Picture:
 
 
 @dataclass(frozen=True)
+class StudyOutput:
+    """One headline number of a run, for a study's table, charts and page (coupler/study/): the
+    column is '<name> [<unit>]' (SI), its standard error '<name>_se [<unit>]' beside it when the
+    scene has one. ``chart``: the y label of the chart panel it is drawn in (None: the table only),
+    drawn and shown times ``scale`` (e.g. 1e3 for mm); ``decimals``: shown on the study's page
+    with so many decimals (None: not shown there)."""
+    name: str
+    unit: str
+    value: float | None
+    se: float | None = None
+    has_se: bool = False
+    chart: str | None = None
+    scale: float = 1.0
+    decimals: int | None = None
+    dashed: bool = False  # a closed form drawn beside the coupled answer
+
+
+@dataclass(frozen=True)
 class Scene:
     kind: str
     doc: str
@@ -58,6 +76,9 @@ class Scene:
     bed_files: Callable | None = None
     # old section name -> its name now: a case that still uses the old one is told where it moved
     moved_sections: dict = field(default_factory=dict)
+    # study_outputs(summary) -> [StudyOutput]: a run's headline numbers for a study (coupler/study/), the
+    # same names for any summary (None values where a run has none); None: the study shows times only
+    study_outputs: Callable | None = None
 
 
 def registry() -> dict[str, Scene]:

@@ -45,7 +45,7 @@ from ..run.timing import Timers
 from . import Picture, Scene, conveyor_beds, conveyor_energy, conveyor_fidelity
 from .belt_output import ROLL_DIAMETER_DRAWN, roll_cylinders
 from .common import ShellWallProblem, close_dem, history_reporter, loop_settings, make_dem, record_loop
-from .conveyor_report import TABLE1_KEYS, bearing_files, idler_loads, mid_sag, report
+from .conveyor_report import TABLE1_KEYS, bearing_files, idler_loads, mid_sag, report, study_outputs
 
 
 # Sag ratio up to which the linearised shell is within 1 % of the catenary (tension at the
@@ -541,7 +541,7 @@ PLUGIN = Scene(kind="conveyor", doc="a troughed belt over three-roll idler stati
                budget=estimate, precheck=check_inputs,
                choose=lambda path, case, ch: conveyor_fidelity.choose(path, case, ch, build_model),
                bed_pressure=bed_pressure, transfer_keys=("bulk", "radius", "belt"), seed_key=("bulk", "seed"),
-               picture=picture, bed_files=bearing_files,
+               picture=picture, bed_files=bearing_files, study_outputs=study_outputs,
                # the bearing loads' radial components, the sag, the flexure resistance (the axial loads are zero
                # by construction)
                target_outputs=r"^(bearing_loads_middle_station_N\.Fr\w+|metrics\.sag_mid_span_m|"

@@ -349,3 +349,28 @@ def profile_plot(file, name, xs, w, w_se, w_belt, w_string, sag, sag_se, sag_str
                     f"{name}: sag {1e3 * sag:.2f}" + (f" ± {1e3 * sag_se:.2f}" if sag_se is not None else "")
                     + f" mm, string qa²/(8T) {1e3 * sag_string:.1f} mm",
                     styles={"string q x (a - x) / (2T)": "k--"}, bands={coupled: 2e3 * np.nan_to_num(w_se)})
+
+
+# the middle idler's bearing loads on the study's charts: the centre roll, the wings' inner and outer bearings
+_LOAD_CHART = {"Fr2a": "centre roll bearing load [N]", "Fr2b": "centre roll bearing load [N]",
+               "Fr1b": "wing roll, inner bearing [N]", "Fr3b": "wing roll, inner bearing [N]",
+               "Fr1a": "wing roll, outer bearing [N]", "Fr3a": "wing roll, outer bearing [N]"}
+
+
+def study_outputs(s: dict) -> list:
+    """A conveyor run's headline numbers for a study (coupler/study/): the sag beside the string's,
+    Table 1's bearing loads of the middle idler and the belt's flexure resistance, each with its SE."""
+    from . import StudyOutput
+
+    m = s.get("metrics") or {}
+    loads, se = s.get("bearing_loads_middle_station_N") or {}, s.get("bearing_loads_middle_station_se_N") or {}
+    fx = s.get("flexure_resistance") or {}
+    out = [StudyOutput("sag_mid_span", "m", m.get("sag_mid_span_m"), m.get("sag_mid_span_se_m"), True,
+                       "mid-span sag [mm]", 1e3, 2),
+           StudyOutput("sag_string_qa2_8T", "m", m.get("sag_string_qa2_8T_m"), chart="mid-span sag [mm]", scale=1e3,
+                       dashed=True)]
+    out += [StudyOutput(k, "N", loads.get(k), se.get(k), True, _LOAD_CHART.get(k), 1.0,
+                        1 if k in _LOAD_CHART else None) for k in TABLE1_KEYS]
+    out.append(StudyOutput("flexure_resistance", "N/m", fx.get("per_metre_N_per_m"), fx.get("per_metre_se_N_per_m"),
+                           True, "flexure resistance [N/m]", 1.0, 2))
+    return out

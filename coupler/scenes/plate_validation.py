@@ -29,7 +29,7 @@ from ..reports.outputs import LinePlot, ParticleField, ShellField, StructureFiel
 from ..case.schema import Key, Section
 from ..case.sections import COUPLING, DEM, MAX_MODULUS, OUTPUT, SEED_DOC, TRANSFER, check_seed, check_windows
 from ..run.timing import Timers
-from . import Picture, Scene
+from . import Picture, Scene, StudyOutput
 from .common import (SceneCheckpoints, ShellWallProblem, close_dem, history_reporter, loop_settings, make_dem,
                      nodal_forces, record_loop)
 
@@ -341,9 +341,24 @@ def check(path, c):
                         f"value {r!r} m too large for the plate")
 
 
+def study_outputs(s: dict) -> list:
+    """A plate run's headline numbers for a study (coupler/study/): per element type the largest
+    deflection's error against the FE under the uniform pressure and against the closed form."""
+    et = s.get("element_types") or {}
+    out = []
+    for ct, e in et.items():
+        out += [StudyOutput(f"error_max_deflection_{ct}", "-", e.get("error_max_deflection"),
+                            chart="error against the FE under uniform pressure [-]", decimals=4),
+                StudyOutput(f"error_vs_closed_form_{ct}", "-", e.get("error_vs_closed_form"),
+                            chart="error against the closed form [-]", decimals=4),
+                StudyOutput(f"w_max_dem_{ct}", "m", e.get("w_max_dem_m"), chart="largest deflection [mm]", scale=1e3,
+                            decimals=4)]
+    return out
+
+
 PLUGIN = Scene(kind="plate_validation", doc="a plate on two line supports under a settled particle bed",
                sections={"plate": PLATE, "bulk": BULK, "dem": DEM, "transfer": TRANSFER,
                          "coupling": COUPLING, "output": OUTPUT},
                run=run, check=check, budget=estimate, bed_pressure=bed_pressure,
                transfer_keys=("bulk", "radius", "plate"), picture=picture, moved_sections={"particles": "bulk"},
-               resumable=True)
+               resumable=True, study_outputs=study_outputs)

@@ -40,7 +40,7 @@ from ..run.timing import Timers
 from . import Picture, Scene
 from .belt_output import roll_cylinders
 from .common import SceneCheckpoints, ShellWallProblem, close_dem, history_reporter, loop_settings, make_dem, record_loop
-from .rig_report import centre_sag, report
+from .rig_report import centre_sag, report, study_outputs
 
 
 def centre_flat(b) -> float:
@@ -315,4 +315,4 @@ PLUGIN = Scene(kind="test_rig", doc="the seed's static test rig: a belt between 
                run=run, check=check, particles=lambda case: {"radius": material(case).radius, **case["bulk"]},
                budget=estimate, structure=lambda case: (lambda bm, model: (bm.mesh, model))(*build_model(case)),
                transfer_keys=("bulk", "diameters", "belt"), picture=picture, moved_sections={"gravel": "bulk"},
-               resumable=True)
+               resumable=True, study_outputs=study_outputs)

@@ -156,3 +156,23 @@ def _profiles(case, mesh, sol, empty) -> list:
                               {"loaded": 1e3 * sol.u[cl, 2], "empty": 1e3 * empty.u[cl, 2]},
                               "x along the rig [m]", "vertical displacement [mm]", "centre line of the belt"))
     return files
+
+
+def study_outputs(s: dict) -> list:
+    """A rig run's headline numbers for a study (coupler/study/): the largest sag with its SE beside
+    the closed forms that bracket it, the frames' vertical force and the bulk's load on the belt, and
+    the balances of the weights and of the tension."""
+    from . import StudyOutput
+
+    m, cf = s.get("metrics") or {}, (s.get("closed_forms") or {}).get("loaded") or {}
+    sag = "largest sag [mm]"
+    return [StudyOutput("sag_max", "m", m.get("sag_max_m"), m.get("sag_max_se_m"), True, sag, 1e3, 2),
+            StudyOutput("sag_string", "m", cf.get("string_m"), chart=sag, scale=1e3, dashed=True),
+            StudyOutput("sag_channel_beam", "m", cf.get("channel_beam_m"), chart=sag, scale=1e3, dashed=True),
+            StudyOutput("frame_vertical", "N", m.get("frame_vertical_N"), chart="vertical forces [N]", decimals=1),
+            StudyOutput("bulk_load_on_belt", "N", m.get("bulk_load_on_belt_N"), chart="vertical forces [N]",
+                        decimals=1),
+            StudyOutput("vertical_balance_error", "-", m.get("vertical_balance_error"), chart="balance errors [-]",
+                        decimals=4),
+            StudyOutput("tension_balance_error", "-", m.get("tension_balance_error"), chart="balance errors [-]",
+                        decimals=4)]

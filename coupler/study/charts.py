@@ -1,5 +1,7 @@
-"""One chart per study axis: sag, middle-station bearing loads, flexure resistance and
-wall time against the axis, with ± 2 standard-error bars where the runs have them.
+"""One chart per study axis: the scene's headline numbers (Scene.study_outputs, one panel per
+chart label: the conveyor's sag, bearing loads and flexure resistance, the pipe's sag, ovality and
+roll forces, the rig's sag and frame forces) and the wall time against the axis, with ± 2
+standard-error bars where the runs have them.
 
 With several axes (a grid) the other axes' values draw one line each, so a chart never
 mixes runs that differ in a key it does not show.
@@ -9,15 +11,22 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-PANELS = (  # (columns, their SE columns, scale to the unit shown, y label); loads split by size
-    (("sag_mid_span [m]", "sag_string_qa2_8T [m]"), ("sag_mid_span_se [m]", None), 1e3, "mid-span sag [mm]"),
-    (("Fr2a [N]", "Fr2b [N]"), ("Fr2a_se [N]", "Fr2b_se [N]"), 1.0, "centre roll bearing load [N]"),
-    (("Fr1b [N]", "Fr3b [N]"), ("Fr1b_se [N]", "Fr3b_se [N]"), 1.0, "wing roll, inner bearing [N]"),
-    (("Fr1a [N]", "Fr3a [N]"), ("Fr1a_se [N]", "Fr3a_se [N]"), 1.0, "wing roll, outer bearing [N]"),
-    (("flexure_resistance [N/m]",), ("flexure_resistance_se [N/m]",), 1.0, "flexure resistance [N/m]"),
-    (("wall_time [s]",), (None,), 1.0, "wall time [s]"),
-)
-NAMES = {"sag_mid_span [m]": "coupled", "sag_string_qa2_8T [m]": "string q a²/(8T)"}
+MAX_PANELS = 6  # a 2 x 3 sheet; the wall time takes the last one
+
+
+def panels(shown) -> list:
+    """(columns, their SE columns, scale, y label, dashed flags) per chart label of the outputs, in their
+    order, then the wall time."""
+    out: dict = {}
+    for o in shown:
+        if o.chart is None:
+            continue
+        cols = out.setdefault(o.chart, ([], [], o.scale, []))
+        cols[0].append(f"{o.name} [{o.unit}]")
+        cols[1].append(f"{o.name}_se [{o.unit}]" if o.has_se else None)
+        cols[3].append(o.dashed)
+    rows = [(tuple(c), tuple(se), scale, ylabel, tuple(d)) for ylabel, (c, se, scale, d) in out.items()]
+    return rows[:MAX_PANELS - 1] + [(("wall_time [s]",), (None,), 1.0, "wall time [s]", (False,))]
 
 
 def _numeric(rows, col) -> bool:
@@ -42,7 +51,7 @@ def _series(ax, xs, rows, col, se_col, scale, label, **kw):
     ax.errorbar(x, v, yerr=None if se_col is None else e, marker="o", ms=4, capsize=3, label=label, **kw)
 
 
-def plot_axes(folder: Path, name: str, table: list[dict], axes: list[str]) -> list[Path]:
+def plot_axes(folder: Path, name: str, table: list[dict], axes: list[str], shown=()) -> list[Path]:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -59,11 +68,11 @@ def plot_axes(folder: Path, name: str, table: list[dict], axes: list[str]) -> li
             # the other axes by their own key name: 'membrane_T = 131500' (the unit is on that axis' chart)
             tag = ", ".join(f"{a.split(' [')[0].split('.')[-1]} = {v:g}" if isinstance(v, float) else
                             f"{a.split(' [')[0].split('.')[-1]} = {v}" for a, v in key)
-            for ax, (cols, se_cols, scale, ylabel) in zip(axs.flat, PANELS):
-                for col, se_col in zip(cols, se_cols):
-                    what = NAMES.get(col, col.split(" [")[0]) if len(cols) > 1 else ""
-                    _series(ax, xs, rows, col, se_col, scale, " ".join(filter(None, (what, tag))) or None,
-                            **({"ls": "--"} if col == "sag_string_qa2_8T [m]" else {}))
+            for ax, (cols, se_cols, scale, ylabel, dashed) in zip(axs.flat, panels(shown)):
+                for col, se_col, dash in zip(cols, se_cols, dashed):
+                    what = col.split(" [")[0] if len(cols) > 1 else ""
+                    _series(ax, xs, [{c: r.get(c) for c in (col, se_col) if c} for r in rows], col, se_col, scale,
+                            " ".join(filter(None, (what, tag))) or None, **({"ls": "--"} if dash else {}))
                 ax.set_ylabel(ylabel)
         for ax in axs.flat:
             ax.set_xlabel(axis)

@@ -14,23 +14,27 @@ import json
 import sys
 from pathlib import Path
 
-from ..reports.report_html import TABLE1_KEYS
 from ..run.run_folder import record_dead_run
+from ..scenes import registry
 from .columns import CSV_FILE, label, study_keys, units as _units
 from .spec import Study, load_study
 
-def metrics(s: dict) -> dict:
-    """The study's numbers of one summary.json (None where the run has none)."""
-    m, se = s.get("metrics", {}), s.get("bearing_loads_middle_station_se_N") or {}
-    loads = s.get("bearing_loads_middle_station_N") or {}
-    fx, wt = s.get("flexure_resistance") or {}, s.get("wall_time_s") or {}
-    out = {"status": s.get("status", "not run"), "sag_mid_span [m]": m.get("sag_mid_span_m"),
-           "sag_mid_span_se [m]": m.get("sag_mid_span_se_m"), "sag_string_qa2_8T [m]": m.get("sag_string_qa2_8T_m")}
-    for k in TABLE1_KEYS:
-        out[f"{k} [N]"], out[f"{k}_se [N]"] = loads.get(k), se.get(k)
-    out.update({"flexure_resistance [N/m]": fx.get("per_metre_N_per_m"),
-                "flexure_resistance_se [N/m]": fx.get("per_metre_se_N_per_m"),
-                "wall_time [s]": wt.get("total"), "dem_time [s]": wt.get("dem"), "fe_time [s]": wt.get("fe"),
+def outputs(s: dict, kind: str | None = None) -> list:
+    """The scene's StudyOutputs of one summary.json (``kind``: the study's, for a run with none yet)."""
+    scene = registry().get(s.get("kind") or kind)
+    return list(scene.study_outputs(s)) if scene is not None and scene.study_outputs else []
+
+
+def metrics(s: dict, kind: str | None = None) -> dict:
+    """The study's numbers of one summary.json (None where the run has none): the scene's own
+    headline numbers (Scene.study_outputs), then what every run has (times, iterations, particles)."""
+    wt = s.get("wall_time_s") or {}
+    out = {"status": s.get("status", "not run")}
+    for o in outputs(s, kind):
+        out[f"{o.name} [{o.unit}]"] = o.value
+        if o.has_se:
+            out[f"{o.name}_se [{o.unit}]"] = o.se
+    out.update({"wall_time [s]": wt.get("total"), "dem_time [s]": wt.get("dem"), "fe_time [s]": wt.get("fe"),
                 "iterations": s.get("iterations"), "converged": s.get("converged"), "ended_by": s.get("ended_by"),
                 "particles": (s.get("dem") or {}).get("particles_inserted")})
     return out
@@ -50,18 +54,31 @@ def rows(study: Study) -> list[dict]:
             s = {}
         row = {"run": spec.name}
         row.update({label(k, units.get(k, "")): spec.values.get(k) for k in study_keys(study)})
-        row.update(metrics(s))
+        row.update(metrics(s, study.base_data.get("case", {}).get("kind")))
         row["report"] = str((results / "report.html").relative_to(study.dir)) if (results / "report.html").exists() else ""
         out.append(row)
     return out
 
 
+def columns(table: list[dict]) -> list[str]:
+    """Every row's columns in first-seen order (a scene's outputs may depend on the run: the pipe's rolls)."""
+    return list(dict.fromkeys(k for r in table for k in r))
+
+
 def write_csv(path: Path, table: list[dict]) -> Path:
     with open(path, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(table[0]))
+        w = csv.DictWriter(fh, fieldnames=columns(table), restval="")
         w.writeheader()
         w.writerows({k: ("" if v is None else v) for k, v in r.items()} for r in table)
     return path
+
+
+def _summary(study: Study, name: str) -> dict:
+    spec = next(r for r in study.runs if r.name == name)
+    try:
+        return json.loads((study.run_dir(spec) / "results" / "summary.json").read_text())
+    except (OSError, ValueError):
+        return {}
 
 
 def collect(study_dir) -> dict:
@@ -73,6 +90,10 @@ def collect(study_dir) -> dict:
     table = rows(study)
     csv_path = write_csv(study.dir / CSV_FILE, table)
     units = _units(study)
-    charts = plot_axes(study.dir, study.name, table, [label(k, units.get(k, "")) for k in study_keys(study)])
-    page = write_page(study, table, charts)
+    kind = study.base_data.get("case", {}).get("kind")
+    done = next((r for r in table if r["status"] == "done"), None)
+    # the scene's outputs as its done runs have them (names of the pipe's rolls come with the run)
+    shown = outputs(_summary(study, done["run"]) if done else {}, kind)
+    charts = plot_axes(study.dir, study.name, table, [label(k, units.get(k, "")) for k in study_keys(study)], shown)
+    page = write_page(study, table, charts, shown)
     return {"csv": csv_path, "charts": charts, "page": page, "rows": table}

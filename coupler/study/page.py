@@ -1,5 +1,5 @@
-"""study.html: the study's table (every run with its values, status, sag, bearing loads
-± SE, flexure resistance, wall time, a link to the run's own report.html) and its
+"""study.html: the study's table (every run with its values, status, the scene's headline
+numbers ± SE (Scene.study_outputs with decimals), wall time, a link to the run's own report.html) and its
 charts, through coupler/reports/templates/study.html.j2 in the run report's style. The charts
 are embedded (data URIs); the runs' reports are linked by relative paths, so the study
 folder can be moved or copied as a whole."""
@@ -10,12 +10,9 @@ from pathlib import Path
 from ..reports.report_html import _data_uri, _num
 from . import toml_out
 
-SHOWN = ("Fr1a", "Fr1b", "Fr2a", "Fr2b", "Fr3a", "Fr3b")
-
-
 def _pm(r, col, se_col, scale=1.0, decimals=1):
     """'value ± SE' at a fixed number of decimals (a column reads as one scale)."""
-    v, se = r.get(col), r.get(se_col)
+    v, se = r.get(col), r.get(se_col) if se_col else None
     if v is None:
         return "–"
     return f"{v * scale:.{decimals}f}" + (f" ± {se * scale:.{decimals}f}" if se is not None else "")
@@ -25,19 +22,28 @@ def _value(v):
     return f"{v:.6g}" if isinstance(v, float) else _num(v)
 
 
-def page_rows(table, axes):
+def _shown_unit(o) -> str:
+    """The unit a scaled output is shown in (m x 1e3 -> mm)."""
+    return {("m", 1e3): "mm", ("m", 1e6): "µm"}.get((o.unit, o.scale), o.unit if o.scale == 1.0 else f"{o.unit} x {o.scale:g}")
+
+
+def headers(shown) -> list[str]:
+    return [f"{o.name} [{_shown_unit(o)}]" for o in shown if o.decimals is not None]
+
+
+def page_rows(table, axes, shown=()):
+    cols = [o for o in shown if o.decimals is not None]
     out = []
     for r in table:
         out.append({"run": r["run"], "status": r["status"], "report": r["report"],
                     "axis_values": [_value(r[a]) for a in axes],
-                    "sag": _pm(r, "sag_mid_span [m]", "sag_mid_span_se [m]", 1e3, 2),
-                    "loads": [_pm(r, f"{k} [N]", f"{k}_se [N]") for k in SHOWN],
-                    "flexure": _pm(r, "flexure_resistance [N/m]", "flexure_resistance_se [N/m]", 1.0, 2),
+                    "cells": [_pm(r, f"{o.name} [{o.unit}]", f"{o.name}_se [{o.unit}]" if o.has_se else None,
+                                   o.scale, o.decimals) for o in cols],
                     "wall": _num(r["wall_time [s]"], 3), "iterations": _num(r["iterations"])})
     return out
 
 
-def write_page(study, table, charts) -> Path:
+def write_page(study, table, charts, shown=()) -> Path:
     import jinja2
 
     from .columns import CSV_FILE, label, study_keys
@@ -50,7 +56,8 @@ def write_page(study, table, charts) -> Path:
     done = sum(r["status"] == "done" for r in table)
     text = env.get_template("study.html.j2").render(
         name=study.name, description=study.description, base=study.base_origin, axes=axes,
-        fixed=[f"{k} = {toml_out.value(v)}" for k, v in study.fixed.items()], loads=SHOWN, rows=page_rows(table, axes),
+        fixed=[f"{k} = {toml_out.value(v)}" for k, v in study.fixed.items()], headers=headers(shown),
+        rows=page_rows(table, axes, shown),
         done=done, total=len(table), csv=CSV_FILE,
         charts=[{"src": _data_uri(p), "file": p.name} for p in charts])
     path = study.dir / "study.html"

@@ -50,6 +50,12 @@ def _choose(path, case, ch):
     return choose(path, case, ch)
 
 
+def _study_outputs(summary):
+    from .report import study_outputs
+
+    return study_outputs(summary)
+
+
 def _bed_files(case, summary):
     from .report import bed_files
 
@@ -62,4 +68,5 @@ PLUGIN = Scene(kind="pipe_conveyor", doc="a pipe conveyor: the belt formed into 
                budget=estimate, structure=_structure, bed_pressure=dem.bed_pressure,
                transfer_keys=("bulk", "radius", "pipe"), picture=_picture, seed_key=("bulk", "seed"),
                bed_files=_bed_files, choose=_choose,
-               target_outputs=r"^(metrics\.roll_contact_N\.s\d+_r\d+|metrics\.sag_mid_m)$", resumable=True)
+               target_outputs=r"^(metrics\.roll_contact_N\.s\d+_r\d+|metrics\.sag_mid_m)$", resumable=True,
+               study_outputs=_study_outputs)

@@ -273,3 +273,23 @@ def picture(case, summary, out) -> Picture:
     rolls = [(np.asarray(r.bearing_a, float), np.asarray(r.bearing_b, float), R) for r in pm.rolls]
     return Picture(Path(out) / "belt.xdmf", "belt", summary["belt_section"]["thickness_m"], case["pipe"]["pitch"],
                    rolls, "rolls")
+
+
+def study_outputs(s: dict) -> list:
+    """A pipe run's headline numbers for a study (coupler/study/): the sag and ovality at mid-span,
+    the vertical roll load per pitch, and every roll's contact force with its SE (the rolls as the run
+    names them: station s, roll r)."""
+    from .. import StudyOutput
+
+    m = s.get("metrics") or {}
+    roll, rse = m.get("roll_contact_N") or {}, m.get("roll_contact_se_N") or {}
+    out = [StudyOutput("sag_mid", "m", m.get("sag_mid_m"), m.get("sag_mid_se_m"), True, "mid-span sag [mm]", 1e3, 2),
+           StudyOutput("ovality_mid", "-", m.get("ovality_mid"), m.get("ovality_mid_se"), True, "ovality at mid-span [-]",
+                       1.0, 4),
+           StudyOutput("vertical_roll_load_per_pitch", "N", m.get("vertical_roll_load_per_pitch_N"),
+                       chart="vertical roll load per pitch [N]", decimals=1)]
+    for k in sorted(roll):
+        station = k.split("_")[0].lstrip("s")
+        out.append(StudyOutput(f"roll_contact_{k}", "N", roll[k], rse.get(k), True,
+                               f"roll contact force, station {station} [N]", 1.0, 1))
+    return out

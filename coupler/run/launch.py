@@ -105,14 +105,16 @@ def outcome(run: Job) -> str:
         err = (s.get("error") or "").strip().splitlines()
         return f"{status}" + (f": {err[-1] if status == 'crashed' else err[0]}" if err else "") + \
             f" (log {run.dir / LOG})"
-    m = s.get("metrics", {})
     bits = [f"{s.get('wall_time_s', {}).get('total', float('nan')):.0f} s"]
-    if m.get("sag_mid_span_m") is not None:
-        se = m.get("sag_mid_span_se_m")
-        bits.append(f"sag {1e3 * m['sag_mid_span_m']:.2f}" + (f" ± {1e3 * se:.2f}" if se else "") + " mm")
-    fr = s.get("bearing_loads_middle_station_N", {}).get("Fr2a")
-    if fr is not None:
-        bits.append(f"Fr2a {fr:.1f} N")
+    from ..scenes import registry  # the scene's own headline numbers (Scene.study_outputs)
+
+    scene = registry().get(s.get("kind"))
+    for o in (scene.study_outputs(s) if scene is not None and scene.study_outputs else []):
+        if o.headline and o.value is not None:
+            unit = "mm" if (o.unit, o.scale) == ("m", 1e3) else o.unit
+            d = 2 if o.decimals is None else o.decimals
+            bits.append(f"{o.name} {o.value * o.scale:.{d}f}" + (f" ± {o.se * o.scale:.{d}f}" if o.se else "")
+                        + ("" if unit == "-" else f" {unit}"))
     return "done: " + ", ".join(bits)
 
 

@@ -46,6 +46,7 @@ class StudyOutput:
     scale: float = 1.0
     decimals: int | None = None
     dashed: bool = False  # a closed form drawn beside the coupled answer
+    headline: bool = False  # in the study's one line per finished run (coupler/run/launch.py outcome)
 
 
 @dataclass(frozen=True)

@@ -366,11 +366,11 @@ def study_outputs(s: dict) -> list:
     loads, se = s.get("bearing_loads_middle_station_N") or {}, s.get("bearing_loads_middle_station_se_N") or {}
     fx = s.get("flexure_resistance") or {}
     out = [StudyOutput("sag_mid_span", "m", m.get("sag_mid_span_m"), m.get("sag_mid_span_se_m"), True,
-                       "mid-span sag [mm]", 1e3, 2),
+                       "mid-span sag [mm]", 1e3, 2, headline=True),
            StudyOutput("sag_string_qa2_8T", "m", m.get("sag_string_qa2_8T_m"), chart="mid-span sag [mm]", scale=1e3,
                        dashed=True)]
     out += [StudyOutput(k, "N", loads.get(k), se.get(k), True, _LOAD_CHART.get(k), 1.0,
-                        1 if k in _LOAD_CHART else None) for k in TABLE1_KEYS]
+                        1 if k in _LOAD_CHART else None, headline=k == "Fr2a") for k in TABLE1_KEYS]
     out.append(StudyOutput("flexure_resistance", "N/m", fx.get("per_metre_N_per_m"), fx.get("per_metre_se_N_per_m"),
                            True, "flexure resistance [N/m]", 1.0, 2))
     return out

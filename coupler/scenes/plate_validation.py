@@ -348,7 +348,7 @@ def study_outputs(s: dict) -> list:
     out = []
     for ct, e in et.items():
         out += [StudyOutput(f"error_max_deflection_{ct}", "-", e.get("error_max_deflection"),
-                            chart="error against the FE under uniform pressure [-]", decimals=4),
+                            chart="error against the FE under uniform pressure [-]", decimals=4, headline=True),
                 StudyOutput(f"error_vs_closed_form_{ct}", "-", e.get("error_vs_closed_form"),
                             chart="error against the closed form [-]", decimals=4),
                 StudyOutput(f"w_max_dem_{ct}", "m", e.get("w_max_dem_m"), chart="largest deflection [mm]", scale=1e3,

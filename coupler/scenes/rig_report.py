@@ -166,10 +166,11 @@ def study_outputs(s: dict) -> list:
 
     m, cf = s.get("metrics") or {}, (s.get("closed_forms") or {}).get("loaded") or {}
     sag = "largest sag [mm]"
-    return [StudyOutput("sag_max", "m", m.get("sag_max_m"), m.get("sag_max_se_m"), True, sag, 1e3, 2),
+    return [StudyOutput("sag_max", "m", m.get("sag_max_m"), m.get("sag_max_se_m"), True, sag, 1e3, 2, headline=True),
             StudyOutput("sag_string", "m", cf.get("string_m"), chart=sag, scale=1e3, dashed=True),
             StudyOutput("sag_channel_beam", "m", cf.get("channel_beam_m"), chart=sag, scale=1e3, dashed=True),
-            StudyOutput("frame_vertical", "N", m.get("frame_vertical_N"), chart="vertical forces [N]", decimals=1),
+            StudyOutput("frame_vertical", "N", m.get("frame_vertical_N"), chart="vertical forces [N]", decimals=1,
+                        headline=True),
             StudyOutput("bulk_load_on_belt", "N", m.get("bulk_load_on_belt_N"), chart="vertical forces [N]",
                         decimals=1),
             StudyOutput("vertical_balance_error", "-", m.get("vertical_balance_error"), chart="balance errors [-]",

@@ -283,11 +283,12 @@ def study_outputs(s: dict) -> list:
 
     m = s.get("metrics") or {}
     roll, rse = m.get("roll_contact_N") or {}, m.get("roll_contact_se_N") or {}
-    out = [StudyOutput("sag_mid", "m", m.get("sag_mid_m"), m.get("sag_mid_se_m"), True, "mid-span sag [mm]", 1e3, 2),
+    out = [StudyOutput("sag_mid", "m", m.get("sag_mid_m"), m.get("sag_mid_se_m"), True, "mid-span sag [mm]", 1e3, 2,
+                       headline=True),
            StudyOutput("ovality_mid", "-", m.get("ovality_mid"), m.get("ovality_mid_se"), True, "ovality at mid-span [-]",
                        1.0, 4),
            StudyOutput("vertical_roll_load_per_pitch", "N", m.get("vertical_roll_load_per_pitch_N"),
-                       chart="vertical roll load per pitch [N]", decimals=1)]
+                       chart="vertical roll load per pitch [N]", decimals=1, headline=True)]
     for k in sorted(roll):
         station = k.split("_")[0].lstrip("s")
         out.append(StudyOutput(f"roll_contact_{k}", "N", roll[k], rse.get(k), True,

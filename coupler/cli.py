@@ -70,6 +70,11 @@ def entry() -> int:
         args = _parser().parse_args(argv)
     except SystemExit as exc:  # argparse said what is wrong
         return int(exc.code or 0)
+    try:  # under mpirun: rank 0 says it once, the other ranks leave without a word (no watcher speaks for them)
+        _refuse_mpi_world(argv)
+    except UserError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return exc.exit_code
     if not supervised():
         from .run.supervisor import supervise
 

@@ -253,3 +253,17 @@ def test_a_run_of_n_beds_asks_for_n_x_ranks_cores(tmp_path, capsys):
     big = [(SimpleNamespace(name="b", ranks=1, cpus=8, estimate_s=1.0, length=1, results=tmp_path / "b",
                             dir=tmp_path / "b"), "pending")]
     assert run_pool(big, cores=2, start=FakeJob, poll=0, every=0, sleep=lambda s: None) == {"b": 0}
+
+
+def test_mpirun_of_the_watched_command_says_it_once(tmp_path):
+    """`python -m coupler` runs the case in a watched child: under mpirun's environment the refusal is
+    still rank 0's one line, and another rank still leaves without a word (no watcher speaks for it)."""
+    import os
+    import subprocess
+    import sys
+
+    for rank, said in (("0", 1), ("1", 0)):
+        env = dict(os.environ, PYTHONPATH=str(ROOT), OMPI_COMM_WORLD_SIZE="2", OMPI_COMM_WORLD_RANK=rank)
+        res = subprocess.run([sys.executable, "-m", "coupler", str(QUICK)], capture_output=True, text=True, env=env,
+                             cwd=tmp_path, timeout=120)
+        assert res.returncode == 2 and res.stderr.count("\n") == said, res.stderr

@@ -758,7 +758,7 @@ class ShellModel:
         """The linear solve for a global load vector f (dofs)."""
         return self._solve_local(f)[0]
 
-    def solve_many(self, loads, self_weight: bool = False) -> list:
+    def solve_many(self, loads, self_weight: bool = False, for_noise: bool = False) -> list:
         """``solve`` for each of a list of nodal-force arrays (N, 3): one multi-right-hand-side
         solve of the LU factor per block of loads (a window's samples through the error-bar chain,
         coupler/statistics/uncertainty.py) where the supports are bilateral and frictionless; one

@@ -334,9 +334,12 @@ class MembraneForces:
 
 
 class Structure(Protocol):
-    """A linear structure, assembled once: nodal forces in, displacement and reactions out.
-    Optional: ``solve_many(loads, self_weight) -> list[StructureSolution]``, ``solve`` of each load
-    in one go (the error bars' per-sample solves use it where a structure has it)."""
+    """A structure: nodal forces in, displacement and reactions out (linear, assembled once, or
+    geometrically nonlinear). Optional: ``solve_many(loads, self_weight, for_noise=False) ->
+    list[StructureSolution]``, ``solve`` of each load in one go (the error bars' per-sample solves and
+    the loop's half-window noise use it where a structure has it); ``for_noise``: the answers only
+    estimate a noise, so a nonlinear structure may linearise about its last state instead of the
+    loads' mean (a first-order error in the state's change, against the two halves' own scatter)."""
     n_dofs: int
     timings: dict  # set-up phases, s
 

@@ -295,7 +295,7 @@ class NonlinearShellModel(ShellModel):
         sol.take_up_strain = eps_t
         return sol
 
-    def solve_many(self, loads, self_weight: bool = False) -> list:
+    def solve_many(self, loads, self_weight: bool = False, for_noise: bool = False) -> list:
         """The error bars' samples (coupler/statistics/uncertainty.py): the nonlinear solution of
         the loads' mean, then each load through the tangent there, x_k = x + J^-1 (f_k - f) (one
         LU, one multi-right-hand-side solve; with take-up the bordered system). A sample differs
@@ -305,14 +305,21 @@ class NonlinearShellModel(ShellModel):
         loads = [np.asarray(f, float) for f in loads]
         if not loads:
             return []
-        mean = self.solve(np.mean(loads, axis=0), self_weight, initial=self.last_x)
-        x0, e0 = mean.dofs, float(mean.take_up_strain)
+        kept = for_noise and self.last_x is not None and getattr(self, "_factored", False)
+        if kept:
+            x0, e0, f0 = self.last_x, float(self.last_eps_t), self.last_f
+        else:
+            mean = self.solve(np.mean(loads, axis=0), self_weight, initial=self.last_x)
+            x0, e0 = mean.dofs, float(mean.take_up_strain)
         t0 = time.perf_counter()
         F = [self.load_vector(f, self_weight) for f in loads]
-        f0 = np.mean(F, axis=0)
-        J = self._tangent(x0, e0)
-        ksp = self._factor(J)
-        self._factored = True
+        if not kept:
+            f0 = np.mean(F, axis=0)
+            J = self._tangent(x0, e0)
+            self._factor(J)
+            J.destroy()
+            self._factored = True
+        ksp = self._nl_ksp
         B = np.stack([self._to_local(f - f0) for f in F], axis=1)
         B[self.bc_dofs] = 0.0
         Y = self._multi_solve(ksp.getPC().getFactorMatrix(), B)
@@ -322,7 +329,6 @@ class NonlinearShellModel(ShellModel):
             y2 = self._back(ksp, b)
             de = -(b @ Y) / (self.c_t - b @ y2)
             Y = Y - np.outer(y2, de)
-        J.destroy()
         t_solve = (time.perf_counter() - t0) / len(F)
         # reactions of the linearised problem, R(x0) + J dx + b d eps_t - f_k: its equilibrium is exact
         # (a rigid translation strains nothing, so J's rows sum to zero), the reactions balance each load

@@ -269,3 +269,19 @@ def test_friction_supports_are_refused_not_ignored():
     with pytest.raises(NotImplementedError, match="friction"):  # a roll holding the belt by friction
         NonlinearShellModel(m, mat, [Support(left, (0, 1, 2)), Support(right, direction=up, friction=0.3,
                                                                        slide=across)], tension=T)
+
+
+def test_the_noise_solves_through_the_kept_tangent_agree_with_the_mean_s_tangent():
+    """for_noise: the last solve's state and kept LU stand in for the mean's; after a solve of the mean
+    (what the loop has just done) the two linearisations of a sample's deviation from the mean agree to
+    1e-3 of that deviation (the kept LU is the tangent of a Newton iterate a few steps before the
+    converged state; observed 2e-5): far inside the 10 % or more to which two halves estimate a noise."""
+    model, mid, F0 = _take_up_strip()
+    q = 8 * T * 0.05 / L
+    rng = np.random.default_rng(3)
+    loads = [F0 * q / Q0 * (1 + 0.05 * rng.standard_normal(F0.shape)) for _ in range(2)]
+    mean = model.solve(np.mean(loads, axis=0))
+    kept = model.solve_many(loads, for_noise=True)
+    fresh = model.solve_many(loads)
+    for a, c in zip(kept, fresh):
+        assert np.abs(a.u - c.u).max() < 1e-3 * np.abs(c.u - mean.u).max()

@@ -486,7 +486,7 @@ class FixedPointLoop:
             # bit-identical to a solve each; the nonlinear shell's goes through its tangent: the halves differ
             # from their mean by the noise, its error is of second order in that)
             many = getattr(self.structure, "solve_many", None)
-            sols = many(f_h, self_weight=self.s.self_weight) if many else [
+            sols = many(f_h, self_weight=self.s.self_weight, for_noise=True) if many else [
                 self.structure.solve(f, self_weight=self.s.self_weight) for f in f_h]
             u_h = [self._wall_part(sol.u) for sol in sols]
         return convergence.half_window_noise(f_h, u_h, fn, u_fe, getattr(ff, "half_samples", None), last_factor,

@@ -19,7 +19,7 @@ from pathlib import Path
 
 from ..errors import UserError
 from ..reports.results import write_summary
-from .watched import watcher_pid
+from .watched import status_of, watcher_pid
 
 LOCK = ".coupler.lock"
 # Space kept for the run's last record: on a full disk the final summary.json (status 'failed',
@@ -187,7 +187,7 @@ def record_dead_run(out, how: str | None = None, last_words: str = "", watched: 
     the user, or None when there is no dead run (or the folder is not writable)."""
     out = Path(out)
     path = out / "summary.json"
-    if _status(path) != "running":
+    if status_of(path) != "running":
         return None
     try:
         with free_lock(out) as fh:
@@ -247,13 +247,6 @@ def is_locked(out) -> bool:
             return fh is None
     except OSError:
         return False
-
-
-def _status(path: Path):
-    try:
-        return json.loads(path.read_text()).get("status")
-    except (OSError, ValueError, AttributeError):
-        return None
 
 
 def _fault_trace(out: Path) -> str:

@@ -29,7 +29,7 @@ import threading
 import time
 from pathlib import Path
 
-from .watched import ENV
+from .watched import ENV, status_of
 
 FORWARDED = ("SIGINT", "SIGTERM", "SIGHUP", "SIGABRT")
 TAIL_LINES = 30
@@ -127,15 +127,6 @@ def supervise(argv: list[str], out: Path | None) -> int:
     return code if code >= 0 else 128 + (-code)
 
 
-def _status(path: Path):
-    import json
-
-    try:
-        return json.loads(path.read_text()).get("status")
-    except (OSError, ValueError, AttributeError):
-        return None
-
-
 def _say(text: str) -> None:
     try:
         print(text, file=sys.stderr, flush=True)
@@ -145,7 +136,7 @@ def _say(text: str) -> None:
 
 def _record(out: Path | None, code: int, last_words: str, seconds: float) -> str | None:
     """The run's record when the child left summary.json at 'running': written as 'crashed'."""
-    if out is None or _status(Path(out) / "summary.json") != "running":
+    if out is None or status_of(Path(out) / "summary.json") != "running":
         return None  # the run recorded its own end (or never started one)
     from .run_folder import record_dead_run  # only now: it loads numpy (0.1 s), which a run that ended well never needs
 

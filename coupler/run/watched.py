@@ -2,8 +2,10 @@
 watched, the pid the user knows the run by, and dying with the watcher."""
 from __future__ import annotations
 
+import json
 import os
 import signal
+from pathlib import Path
 
 ENV = "COUPLER_SUPERVISED"  # set by the watcher to its pid in the child's environment
 
@@ -30,3 +32,12 @@ def die_with_watcher() -> None:
         return
     if os.getppid() != watcher_pid():  # the watcher died before prctl took effect (or ENV was set by
         return  # hand): the run goes on unwatched, as every run did before
+
+
+def status_of(path: Path):
+    """The 'status' a summary.json holds, or None (no file, not JSON): plain JSON, no numpy, so the
+    watcher can ask it as cheaply as run_folder does."""
+    try:
+        return json.loads(Path(path).read_text()).get("status")
+    except (OSError, ValueError, AttributeError):
+        return None

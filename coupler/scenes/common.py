@@ -137,20 +137,25 @@ class SceneCheckpoints:
                 return self.store.save(loop_state, dem, scene_state())
         return save
 
-    def resumed_dem(self, case, problem, scene, out: Path, progress, wall0, surface_velocity=None):
-        """(DEM engine, facets): the engine started from the checkpoint's restart on the wall of
-        its iteration (``wall0`` when that was the undeformed one); closed again if that fails."""
+    def resume_on(self, dem, problem, wall0, progress, surface_velocity=None):
+        """Start ``dem`` from the checkpoint's restart on the wall of its iteration (``wall0`` when
+        that was the undeformed one, else the same facets rebuilt); returns those facets."""
         st = self.state
         facets = wall0 if not np.any(st.u_wall) else problem.wall(
             st.u_wall, f"the checkpointed wall of iteration {st.iteration}")
+        dem.resume(self.resume["dem"], facets, surface_velocity=surface_velocity)
+        progress.say(f"resumed at iteration {st.iteration} from {self.resume['dem'].restart}")
+        return facets
+
+    def resumed_dem(self, case, problem, scene, out: Path, progress, wall0, surface_velocity=None):
+        """(DEM engine, facets): a new engine, resumed (resume_on); closed again if that fails."""
         dem = problem.dem = make_dem(case, scene, out, progress)
         try:
             with self.timers.phase("dem"):
-                dem.resume(self.resume["dem"], facets, surface_velocity=surface_velocity)
+                facets = self.resume_on(dem, problem, wall0, progress, surface_velocity)
         except BaseException:
             close_dem(dem, self.timers)
             raise
-        progress.say(f"resumed at iteration {st.iteration} from {self.resume['dem'].restart}")
         return dem, facets
 
 

@@ -31,7 +31,6 @@ from ..case import belt_section
 from ..preflight import budget, membrane_check
 from ..run import bed_library, dem_timing
 from ..statistics import uncertainty
-from ..run.checkpoint import Checkpoints
 from ..coupling.fixed_point import FixedPointLoop
 from ..errors import CaseError, EngineError, StabilityError
 from ..progress import Progress
@@ -44,7 +43,8 @@ from ..case.sections import (COUPLING, DEM, MAX_CENTRE_ROLL, MAX_ELEMENT, MAX_LA
 from ..run.timing import Timers
 from . import Picture, Scene, conveyor_beds, conveyor_energy, conveyor_fidelity
 from .belt_output import ROLL_DIAMETER_DRAWN, roll_cylinders
-from .common import ShellWallProblem, close_dem, history_reporter, loop_settings, make_dem, record_loop
+from .common import (SceneCheckpoints, ShellWallProblem, close_dem, history_reporter, loop_settings, make_dem,
+                     record_loop)
 from .conveyor_report import TABLE1_KEYS, bearing_files, idler_loads, mid_sag, report, study_outputs
 
 
@@ -218,8 +218,8 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False, resume: dict 
     # The DEM process starts last, and is closed whatever happens from here on.
     dem = problem.dem = make_dem(case, scene, out, prog)
     warnings = summary.setdefault("warnings", [])
-    checkpoints = Checkpoints(out, case.source.path)
-    state = resume["loop"] if resume else None
+    ckpt = SceneCheckpoints(case, out, timers, resume)
+    state = ckpt.state
     coupled_start = resume is None and cp["startup"] == "coupled" and cp["mode"] == "two-way"
     engine_version = registry.versions(d["engine"], derived(case).executable).get(d["engine"])
     # The bed library (docs/performance.md, 'A bed made once'): a bed made before is read, not poured
@@ -257,11 +257,8 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False, resume: dict 
                                  drop_temporary_walls=True)
                     prog.end()
                 summary["bed_library"] = beds.record()
-            else:  # the wall the checkpoint was written on: the same facets, rebuilt
-                facets = wall0 if not np.any(state.u_wall) else problem.wall(
-                    state.u_wall, f"the checkpointed wall of iteration {state.iteration}")
-                dem.resume(resume["dem"], facets, surface_velocity=settings.surface_velocity)
-                prog.say(f"resumed at iteration {state.iteration} from {resume['dem'].restart}")
+            else:  # the wall the checkpoint was written on
+                facets = ckpt.resume_on(dem, problem, wall0, prog, settings.surface_velocity)
         if resume is None:
             on_belt, inserted = dem.atoms, dem.inserted
             summary["dem"].update({"particles_inserted": inserted, "particles_on_belt_at_start": on_belt,
@@ -278,10 +275,10 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False, resume: dict 
 
         def checkpoint(st):
             with timers.phase("io"):
-                saved = checkpoints.save(st, dem, {"on_belt": on_belt, "bed_library": summary.get("bed_library"),
-                                                   "dem_summary": {k: summary["dem"][k] for k in (
-                                                       "particles_inserted", "particles_on_belt_at_start",
-                                                       "spilled_while_pouring")}})
+                saved = ckpt.store.save(st, dem, {"on_belt": on_belt, "bed_library": summary.get("bed_library"),
+                                                  "dem_summary": {k: summary["dem"][k] for k in (
+                                                      "particles_inserted", "particles_on_belt_at_start",
+                                                      "spilled_while_pouring")}})
                 # a belt-started bed is the one iteration 1 starts from: its checkpoint's restart, kept aside
                 # until the run has ended well, becomes the entry
                 if beds is not None and beds.stage == conveyor_beds.BELT_STARTED and st.iteration == 1:

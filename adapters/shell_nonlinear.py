@@ -214,7 +214,6 @@ class NonlinearShellModel(ShellModel):
                 self._factor(J)
                 J.destroy()
                 self._factored, fresh = True, False
-                self._factored_at = it
             ksp = self._nl_ksp
             d = self._back(ksp, -r)
             de = 0.0

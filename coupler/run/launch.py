@@ -111,8 +111,7 @@ def outcome(run: Job) -> str:
     scene = registry().get(s.get("kind"))
     for o in (scene.study_outputs(s) if scene is not None and scene.study_outputs else []):
         if o.headline and o.value is not None:
-            unit = "mm" if (o.unit, o.scale) == ("m", 1e3) else o.unit
-            d = 2 if o.decimals is None else o.decimals
+            unit, d = o.shown_unit, 2 if o.decimals is None else o.decimals
             bits.append(f"{o.name} {o.value * o.scale:.{d}f}" + (f" ± {o.se * o.scale:.{d}f}" if o.se else "")
                         + ("" if unit == "-" else f" {unit}"))
     return "done: " + ", ".join(bits)

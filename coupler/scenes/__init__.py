@@ -48,6 +48,12 @@ class StudyOutput:
     dashed: bool = False  # a closed form drawn beside the coupled answer
     headline: bool = False  # in the study's one line per finished run (coupler/run/launch.py outcome)
 
+    @property
+    def shown_unit(self) -> str:
+        """The unit the scaled value is shown in (m x 1e3 -> mm)."""
+        named = {("m", 1e3): "mm", ("m", 1e6): "µm"}.get((self.unit, self.scale))
+        return named or (self.unit if self.scale == 1.0 else f"{self.unit} x {self.scale:g}")
+
 
 @dataclass(frozen=True)
 class Scene:

@@ -22,13 +22,8 @@ def _value(v):
     return f"{v:.6g}" if isinstance(v, float) else _num(v)
 
 
-def _shown_unit(o) -> str:
-    """The unit a scaled output is shown in (m x 1e3 -> mm)."""
-    return {("m", 1e3): "mm", ("m", 1e6): "µm"}.get((o.unit, o.scale), o.unit if o.scale == 1.0 else f"{o.unit} x {o.scale:g}")
-
-
 def headers(shown) -> list[str]:
-    return [f"{o.name} [{_shown_unit(o)}]" for o in shown if o.decimals is not None]
+    return [f"{o.name} [{o.shown_unit}]" for o in shown if o.decimals is not None]
 
 
 def page_rows(table, axes, shown=()):

@@ -131,6 +131,39 @@ def test_one_bed_done_reports_as_that_bed(tmp_path):
     assert (tmp_path / "bearing_loads.txt").read_text() == "bed 1's table\n" and not (tmp_path / "report.html").exists()
 
 
+def test_the_beds_combine_what_the_scene_names(tmp_path):
+    """Scene.bed_outputs: a pipe's beds give their metrics averaged and the membrane block of the bed with
+    the least force, none of the conveyor's sections; the conveyor's its standard errors, its one-bed
+    note dropped."""
+    from coupler.reports import bed_report
+
+    def pipe_bed(i, sag, n_min):
+        return {"kind": "pipe_conveyor", "status": "done", "fe": {"dofs": 10}, "belt_section": {"thickness_m": 0.01},
+                "dem": {"particles": 100 + i}, "metrics": {"sag_mid_m": sag, "sag_mid_se_m": 1e-4, "membrane_forces": {
+                    "n_min_N_per_m": n_min, "prestress_N_per_m": 1e4}}}
+
+    top = {}
+    bed_report._combine(tmp_path, top, {"done": [0, 1], "requested": 2}, [pipe_bed(0, 0.010, -50.0),
+                                                                         pipe_bed(1, 0.012, -80.0)])
+    assert top["metrics"]["sag_mid_m"] == pytest.approx(0.011) and top["dem"]["particles"] == 100.5
+    assert top["metrics"]["membrane_forces"] == {"n_min_N_per_m": -80.0, "prestress_N_per_m": 1e4, "of_bed": 1}
+    assert top["fe"] == {"dofs": 10} and top["belt_section"] == {"thickness_m": 0.01}
+    assert not {"standard_errors", "bearing_loads_middle_station_N", "baselines", "flexure_resistance"} & set(top)
+    assert set(top["beds"]["outputs"]) == {"metrics.sag_mid_m"}
+
+    def conveyor_bed(sag, n_min):
+        return {"kind": "conveyor", "status": "done", "bed_scatter": {"beds": 1}, "dem": {},
+                "metrics": {"sag_mid_span_m": sag, "sag_mid_span_se_m": 1e-4,
+                            "membrane_forces": {"min_principal": {"N_per_m": n_min}}}}
+
+    top = {"bed_scatter": {"beds": 1}}
+    bed_report._combine(tmp_path, top, {"done": [0, 1], "requested": 2}, [conveyor_bed(0.010, -5.0),
+                                                                         conveyor_bed(0.012, -3.0)])
+    assert top["metrics"]["membrane_forces"] == {"min_principal": {"N_per_m": -5.0}, "of_bed": 0}
+    assert top["standard_errors"]["sag_mid_span_m"] == pytest.approx(top["beds"]["outputs"]["metrics.sag_mid_span_m"]["se"])
+    assert "bed_scatter" not in top and top["standard_errors"]["meaning"].startswith("the mean over 2 independent beds")
+
+
 # --------------------------------------------------------------------------- seeds
 def _seeds_to_check():
     rng = random.Random(21)
@@ -216,15 +249,17 @@ def test_beds_refused_for_a_kind_not_built_for_them(tmp_path):
 
 # --------------------------------------------------------------------------- one bed says so
 def test_typical_scatter_from_the_measurement_or_the_benchmarks_file(tmp_path):
-    t = bs.typical_scatter(tmp_path / "none.csv")
+    from coupler.scenes.conveyor_report import typical_scatter
+
+    t = typical_scatter(tmp_path / "none.csv")
     assert t["Fr3a"]["relative_sd"] == 0.023 and t["sag_mid_span"]["relative_sd"] == 0.018
     assert t["Fr1a"]["source"].startswith("six beds of cases/three_idlers_quick") and t["Fr1a"]["beds"] == 6
     f = tmp_path / "bed_scatter.csv"
     f.write_text("output,relative_sd,beds,scene,source\nFr1a,0.012,8,three_idlers,the coverage benchmark\n")
-    assert bs.typical_scatter(f) == {"Fr1a": {"relative_sd": 0.012, "beds": 8, "scene": "three_idlers",
+    assert typical_scatter(f) == {"Fr1a": {"relative_sd": 0.012, "beds": 8, "scene": "three_idlers",
                                               "source": "the coverage benchmark"}}
     f.write_text("output,relative_sd\nFr1a,zero\n")  # broken: the measurement, and the reason
-    t = bs.typical_scatter(f)
+    t = typical_scatter(f)
     assert t["Fr1a"]["relative_sd"] == 0.007 and "unreadable" in t["Fr1a"]["source"]
 
 
@@ -243,7 +278,7 @@ def test_table1_only_for_the_seed_geometry():
     t = analytic.baseline_table({})
     assert "Table 1" in analytic.format_baseline_table(t, analytic.SEED_TABLE1["fem_dem"])
     # the report's table: Table 1's columns and the one line saying why they are gone
-    from coupler.reports.report_html import bearing_table
+    from coupler.scenes.conveyor_page import bearing_table
 
     s = {"bearing_loads_middle_station_N": analytic.SEED_TABLE1["fem_dem"], "baselines": {
         "seed_table1_N": analytic.SEED_TABLE1, "seed_table1_applies": False,
@@ -371,12 +406,15 @@ def test_only_the_first_bed_done_renders_and_the_top_shows_its_pictures(monkeypa
         assert run_report.claim_render(folders[2], {"status": "done"}) is None  # bed 2 ended first: it renders
         assert run_report.claim_render(folders[1], {"status": "done"}) == str(folders[2])
         for i, f in enumerate(folders):
-            (f / "summary.json").write_text(json.dumps({"status": "failed" if i == 0 else "done"}))
+            (f / "summary.json").write_text(json.dumps({"status": "failed" if i == 0 else "done", "kind": "conveyor",
+                                                        "bearing_loads_middle_station_N": {"Fr2a": 400.0}}))
+            (f / "bearing_loads.png").write_bytes(b"bed %d" % i)  # a chart: made again from the beds' mean
             (f / "deflection_longitudinal.png").write_bytes(b"bed %d" % i)
         (folders[2] / "scene_oblique.png").write_bytes(b"rendered")
         summary = {"beds": {}}
         beds._pictures_of_one_bed(out, summary, claim)
     assert summary["beds"]["pictures_from"] == "bed_2" and (out / "scene_oblique.png").read_bytes() == b"rendered"
     assert (out / "deflection_longitudinal.png").read_bytes() == b"bed 2"
+    assert not (out / "bearing_loads.png").exists()
     assert not claim.exists() and run_report.RENDER_CLAIM_ENV not in os.environ
     assert run_report.claim_render(folders[1], {"status": "done"}) is None  # a run alone always renders

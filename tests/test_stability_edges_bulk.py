@@ -122,10 +122,18 @@ class SpillingDem(ShapeDependentDem):
 
 
 def test_a_spilling_load_stops_the_loop_naming_the_load_keys():
+    # the advice is the scene's (Scene.spill_advice, carried by scenes/common.loop_settings): the conveyor's keys
+    from coupler.scenes import registry
+
+    conveyor = registry()["conveyor"]
     with pytest.raises(StabilityError, match=r"dem\.spill_fraction_limit.*bulk\.cross_section.*bulk\.fill_width"
                                              r".*belt\.width"):
         run_loop(SpillingDem(2), K, max_iterations=3, lost_reference=100, spill_fraction_limit=0.01,
+                 lost_fraction_limit=0.5, spill_advice=conveyor.spill_advice, load_key=conveyor.load_key)
+    with pytest.raises(StabilityError, match=r"the case asks\. Make the load smaller") as err:  # no scene's words
+        run_loop(SpillingDem(2), K, max_iterations=3, lost_reference=100, spill_fraction_limit=0.01,
                  lost_fraction_limit=0.5)
+    assert "cross_section" not in str(err.value)
 
 
 def test_spill_at_the_limit_runs_on_and_is_in_the_history():

@@ -287,3 +287,117 @@ def test_the_layers_below_coupler_import_nothing_above_them():
                 bad += [f"{path.relative_to(ROOT.parent)}:{node.lineno} imports {n}" for n in names
                         if n.split(".")[0] in layers[:rank]]
     assert not bad, "imports from a layer above:\n" + "\n".join(bad)
+
+
+# --------------------------------------------------------------------------- scene outputs outside the scenes
+# Rooms that hold one scene's facts by design: baselines/ are the closed forms of particular scenes (DIN 22101
+# and the Krause/Hettler model of the conveyor's idler, the rig's trough beam), imported by the scene they
+# belong to. Every other room is generic and asks the plug-in (Scene hooks) for what a scene shows.
+SCENE_ROOMS = ("scenes", "baselines")
+# Words that name what one scene computes (a summary key, a file, a table), beside those the plug-ins name
+# themselves (scene_words)
+SCENE_OUTPUT_WORDS = {"bearing", "bearing_loads", "roll_forces", "roll_contact", "table1", "krause_hettler",
+                      "main_resistance", "flexure_resistance", "bed_scatter", "element_types", "membrane_forces",
+                      "sag_mid_m", "sag_max_m", "sag_mid_span", "ovality", "twist_hold_moment"}
+# A generic module that still names a scene's output or key, waiting for a file another change holds now
+# (each must still be there: the test says when one has gone)
+WAITING_OUTPUTS = {"preflight/membrane_check.py": "the lead's file this session: its advice names "
+                                                   "bulk.cross_section, the conveyor's key (move it to the scene)"}
+
+
+# A scene's own key that a generic room reads for its own machinery, with why
+MACHINERY_KEYS = {"dem.bed_cache_limit": "the bed library's own size limit (run/bed_library.py), a key of every "
+                                         "scene that keeps its beds there: the conveyor alone so far"}
+
+
+@functools.cache
+def scene_words() -> frozenset:
+    """The names the scenes give their outputs: every StudyOutput a plug-in names (an empty summary names
+    them all but the per-roll ones), each scene's history sag, the files of its figures, the conveyor's
+    Table 1 keys, and SCENE_OUTPUT_WORDS."""
+    from coupler.scenes.conveyor_report import TABLE1_KEYS
+
+    words = set(SCENE_OUTPUT_WORDS) | set(TABLE1_KEYS)
+    for scene in registry().values():
+        words |= {o.name for o in (scene.study_outputs({}) if scene.study_outputs else [])}
+        words |= {scene.sag_history_key} - {None}
+        words |= {Path(f).stem for f, _ in scene.figures}
+    return frozenset(words)
+
+
+@functools.cache
+def scene_only_keys() -> frozenset:
+    """'section.key' of every case key only one scene has: that scene's own key (one that several
+    scenes share, as the belts' belt.tension, is a shared fact)."""
+    import collections
+
+    have = collections.Counter(f"{s}.{k}" for scene in registry().values() for s in scene.sections
+                               for k in scene.sections[s].keys)
+    return frozenset(k for k, n in have.items() if n == 1 and k not in MACHINERY_KEYS)
+
+
+def _docstrings(tree) -> set:
+    return {id(n.body[0].value) for n in ast.walk(tree)
+            if isinstance(n, (ast.Module, ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)) and n.body
+            and isinstance(n.body[0], ast.Expr) and isinstance(n.body[0].value, ast.Constant)}
+
+
+def scene_outputs_named(tree, words, keys) -> list[tuple[int, str]]:
+    """(line, what) of every name of a scene's output in code: an identifier (a name, attribute, function,
+    argument or keyword) or a key-like string literal (no spaces: a summary key, a dotted path, a file name)
+    in which one of ``words`` stands as a whole ('_'-separated) part; and every case key of ``keys`` named in
+    any string (an error's advice). Docstrings and comments are prose, not read."""
+    docs = _docstrings(tree)
+    found = []
+
+    def named(text):
+        return sorted(w for w in words if re.search(rf"(?<![A-Za-z0-9]){re.escape(w)}(?![A-Za-z0-9])", text))
+
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Constant) and isinstance(node.value, str) and id(node) not in docs:
+            text = node.value
+            if not re.search(r"\s", text):
+                found += [(node.lineno, f"{w!r} in {text!r}") for w in named(text)]
+            found += [(node.lineno, f"the scene's key {k} in {text[:60]!r}")
+                      for k in sorted(keys) if re.search(rf"(?<![\w.]){re.escape(k)}(?!\w)", text)]
+            continue
+        ident = (node.id if isinstance(node, ast.Name) else node.attr if isinstance(node, ast.Attribute)
+                 else node.name if isinstance(node, (ast.FunctionDef, ast.ClassDef)) else node.arg
+                 if isinstance(node, (ast.arg, ast.keyword)) and node.arg else None)
+        if ident:
+            found += [(node.lineno, f"{w!r} in the name {ident}") for w in named(ident)]
+    return sorted(set(found))
+
+
+def test_the_output_finder_sees_names_and_keys_not_prose():
+    src = ('"""A docstring on bearing loads and bulk.cross_section."""\n'
+           'x = s["bearing_loads_middle_station_N"]\n'
+           'y = h.get("sag_mid_m")\n'
+           'def bearing_table(s): pass\n'
+           'msg = "Reduce bulk.cross_section."\n'
+           'ok = "the bearing loads may change"  # prose, and a comment on sag_mid_m\n'
+           'z = f(sag_key="sag")\n'
+           'w = "metrics.Fr1a"\n')
+    found = scene_outputs_named(ast.parse(src), {"bearing", "sag_mid_m", "Fr1a"}, {"bulk.cross_section"})
+    assert sorted({line for line, _ in found}) == [2, 3, 4, 5, 8]
+
+
+def test_generic_rooms_name_no_scene_output_or_key():
+    """Outside the scene plug-ins (and the closed forms of baselines/) no module names what one scene
+    computes: reports, bed combining, studies and the loop ask the plug-in (Scene.report_tables, charts,
+    figures, sag_history_key, bed_outputs, study_outputs, spill_advice ...)."""
+    words, keys = scene_words(), scene_only_keys()
+    assert {"Fr1a", "sag_max", "sag_mid", "bearing_loads", "deflection_quad9"} <= words
+    assert "bulk.cross_section" in keys and "dem.timestep" not in keys and "belt.tension" not in keys
+    bad, waiting = [], set()
+    for path in sorted(ROOT.rglob("*.py")):
+        rel = path.relative_to(ROOT).as_posix()
+        if rel.split("/")[0] in SCENE_ROOMS:
+            continue
+        found = scene_outputs_named(ast.parse(path.read_text()), words, keys)
+        if found and rel in WAITING_OUTPUTS:
+            waiting.add(rel)
+            continue
+        bad += [f"coupler/{rel}:{line}: {what}" for line, what in found]
+    assert not bad, "a scene's outputs named outside the scenes (ask the plug-in through a Scene hook):\n" + "\n".join(bad)
+    assert waiting == set(WAITING_OUTPUTS), f"no longer naming one, remove from WAITING_OUTPUTS: {set(WAITING_OUTPUTS) - waiting}"

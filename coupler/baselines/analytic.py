@@ -34,7 +34,6 @@ SEED_TABLE1 = {
     "fem_dem": {"Fr1a": 83.0, "Fr1b": 203.0, "Fa1": -20.0, "Fr2a": 379.0, "Fr2b": 378.0,
                 "Fr3a": 81.0, "Fr3b": 199.0, "Fa3": 21.0},
 }
-TABLE1_KEYS = ("Fr1a", "Fr1b", "Fa1", "Fr2a", "Fr2b", "Fr3a", "Fr3b", "Fa3")
 
 
 # --------------------------------------------------------------------------- DIN 22101
@@ -429,7 +428,7 @@ def format_baseline_table(table: dict, simulated: dict | None = None, simulated_
         cols.append((se_label, simulated_se))
     w = [max(24, len(n) + 2) for n, _ in cols]
     L.append(f"{'bearing load [N]':<18}" + "".join(f"{n:>{wi}}" for (n, _), wi in zip(cols, w)))
-    for key in TABLE1_KEYS:
+    for key in SEED_TABLE1["fem_dem"]:  # Table 1's loads in its order (the conveyor's TABLE1_KEYS)
         L.append(f"{key:<18}" + "".join(f"{float(c[key]):>{wi}.1f}" if c.get(key) is not None else f"{'-':>{wi}}"
                                          for (_, c), wi in zip(cols, w)))
     if simulated_se is not None:

@@ -102,6 +102,8 @@ class LoopSettings:
     surface_velocity: tuple | None = None  # m/s of the wall surface (belt speed)
     lost_fraction_limit: float | None = None  # stop above it; None = no guard
     spill_fraction_limit: float | None = None  # stop when more spills over the belt's edges; None = no guard
+    spill_advice: str = "Make the load smaller or pour it narrower."  # the scene's words (Scene.spill_advice)
+    load_key: str | None = None  # the case key of the load, named when particles fall off the edges (Scene.load_key)
     label: str = ""  # progress prefix (e.g. the element type)
     extra_window: float = 0.0  # s of DEM per iteration outside the loop's window (contact sampling)
     steady_signals: tuple = ("load",)  # series judged for a transient: 'load', 'kinetic_energy'
@@ -554,8 +556,8 @@ class FixedPointLoop:
                 f"{entry['spilled_at_start'] + entry['outside_width']} particles have spilled over the belt's edges "
                 f"by iteration {entry['iteration']} ({entry['spilled_at_start']} at the start, "
                 f"{entry['outside_width']} falling now: {100 * entry['spill_fraction']:.2f} % of the load > "
-                f"dem.spill_fraction_limit = {100 * spill:g} %): the belt carries less than the case asks. Reduce "
-                "bulk.cross_section, pour it narrower (bulk.fill_width) or widen the belt (belt.width).")
+                f"dem.spill_fraction_limit = {100 * spill:g} %): the belt carries less than the case asks. "
+                + self.s.spill_advice)
         lim = self.s.lost_fraction_limit
         if lim is None or "lost_fraction" not in entry or entry["lost_fraction"] <= lim:
             return
@@ -565,7 +567,8 @@ class FixedPointLoop:
             f"({100 * entry['lost_fraction']:.2f} % > dem.lost_fraction_limit = {100 * lim:g} %): reduce "
             "dem.max_jump or dem.timestep, or lengthen dem.relax_time."
             + (f" {entry['outside_width']} particles are falling off the belt's edges now: those that left the domain "
-               "may be a load too large for the belt (bulk.cross_section)." if entry.get("outside_width") else ""))
+               "may be a load too large for the belt" + (f" ({self.s.load_key})" if self.s.load_key else "") + "."
+               if entry.get("outside_width") else ""))
 
 
 def _worst_relative_error(series: dict) -> tuple[float, str | None]:

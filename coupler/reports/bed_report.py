@@ -1,14 +1,15 @@
 """The top-level results of a multi-bed run (dem.beds = N, coupler/run/beds.py): summary.json,
-bearing_loads.txt / .csv, beds.csv and the beds' CSVs averaged, from the beds' own folders.
+the scene's own tables made again from the combined summary (Scene.bed_files), beds.csv and the
+beds' other CSVs averaged, from the beds' own folders.
 
-Every number of the combined sections (bearing loads, metrics, flexure resistance, stations,
-DEM counts) is the mean over the beds done; each value with a standard error gets the
-combined one of coupler/statistics/bed_statistics.py, and summary['beds']['outputs'] the whole
-statistic (N, s, window SE, SE, t intervals). What cannot be averaged comes from one bed
-and says so: the FE model and the baselines (the same in every bed), the membrane check (the
-bed with the least principal force). The convergence histories stay in the beds' folders.
-With one bed done the run is reported as that bed (its files copied up, its error bars its
-window's only); with none it fails with every bed's error.
+Every number of the sections the scene names (Scene.bed_outputs.combined) and the DEM counts is the
+mean over the beds done; each value with a standard error gets the combined one of
+coupler/statistics/bed_statistics.py, and summary['beds']['outputs'] the whole statistic (N, s,
+window SE, SE, t intervals). What cannot be averaged comes from one bed and says so: the sections
+the same in every bed (the FE model, the closed forms), a block of positions from the bed where its
+number is least (the conveyor's membrane check). The convergence histories stay in the beds'
+folders. With one bed done the run is reported as that bed (its files copied up, its error bars
+its window's only); with none it fails with every bed's error.
 """
 from __future__ import annotations
 
@@ -23,21 +24,8 @@ from ..statistics import bed_statistics
 from ..errors import UserError
 from . import outputs, results
 
-# The sections that are the answer, averaged over the beds; the ones that are the same in every
-# bed (taken from the first); the run's own header (kept).
-COMBINED = ("bearing_loads_middle_station_N", "bearing_loads_middle_station_se_N", "metrics", "flexure_resistance",
-            "main_resistance", "bearing_loads_all_stations", "roll_support", "dem")
-SAME_IN_EVERY_BED = ("mode", "fe", "belt_section", "baselines", "bearing_convention")
+# The run's own header (kept); the scene's sections combined and copied are its Scene.bed_outputs
 HEADER = ("case", "kind", "status", "started", "engines", "checks", "fidelity", "_out", "beds", "error")
-# The conveyor's outputs in the text table: (summary path, label, unit, factor, decimals)
-DISPLAY = (*((f"bearing_loads_middle_station_N.{k}", k, "N", 1.0, 2)
-             for k in ("Fr1a", "Fr1b", "Fa1", "Fr2a", "Fr2b", "Fr3a", "Fr3b", "Fa3")),
-           ("metrics.sag_mid_span_m", "mid-span sag", "mm", 1e3, 3),
-           ("metrics.roll_load_total_N", "all rolls, vertical", "N", 1.0, 1),
-           ("flexure_resistance.resistance_N", "flexure resistance", "N", 1.0, 3),
-           ("flexure_resistance.per_metre_N_per_m", "flexure resistance", "N/m", 1.0, 3),
-           ("main_resistance.sum_N_per_m", "main resistance, carrying strand", "N/m", 1.0, 2),
-           ("main_resistance.f_equivalent", "equivalent DIN 22101 f", "-", 1.0, 4))
 COMBINED_MEANING = ("the mean over {n} independent beds (only the insertion seed differs); 1 sigma of that mean: "
                     "SE = s / sqrt(N) from the scatter s between the beds, at least sqrt(mean(se_i^2) / N) from the "
                     "beds' own window errors se_i; intervals mean +- t SE, Student t with N - 1 degrees of freedom "
@@ -125,26 +113,33 @@ def _one_bed(out: Path, summary: dict, beds: dict, index: int, s: dict) -> None:
             shutil.copy(f, out / f.name)
 
 
+def _bed_outputs(summaries: list[dict]):
+    from ..scenes import BedOutputs, registry
+
+    scene = registry().get(summaries[0].get("kind"))
+    return (scene and scene.bed_outputs) or BedOutputs(combined=())
+
+
 def _combine(out: Path, summary: dict, beds: dict, summaries: list[dict]) -> None:
     n = len(summaries)
-    trees = [{k: s.get(k) for k in COMBINED} for s in summaries]
+    what = _bed_outputs(summaries)
+    trees = [{k: s.get(k) for k in (*what.combined, "dem")} for s in summaries]
     for t in trees:  # the DEM's counts, not its per-run timings
         t["dem"] = {k: v for k, v in (t["dem"] or {}).items() if not isinstance(v, (dict, list))}
-    membranes = [(i, (t["metrics"] or {}).pop("membrane_forces", None)) for i, t in zip(beds["done"], trees)]
+    least = [(block, number, [(i, _pop(t, block)) for i, t in zip(beds["done"], trees)]) for block, number in what.least]
     means, outputs = bed_statistics.combine_tree(trees)
     summary.update(means)
-    summary.update({k: summaries[0].get(k) for k in SAME_IN_EVERY_BED})
-    worst = [(i, m) for i, m in membranes if m and (m.get("min_principal") or {}).get("N_per_m") is not None]
-    if worst:  # positions cannot be averaged: the bed closest to the compression limit
-        i, m = min(worst, key=lambda im: im[1]["min_principal"]["N_per_m"])
-        summary["metrics"]["membrane_forces"] = {**m, "of_bed": i}
-    m = summary["metrics"]
-    summary["standard_errors"] = {"bearing_loads_middle_N": summary.get("bearing_loads_middle_station_se_N"),
-                                  "sag_mid_span_m": m.get("sag_mid_span_se_m"),
-                                  "roll_load_total_N": m.get("roll_load_total_se_N"),
-                                  "meaning": COMBINED_MEANING.format(n=n)}
+    summary.update({k: summaries[0].get(k) for k in what.same_in_every_bed})
+    for block, number, found in least:  # positions cannot be averaged: the bed where the number is least
+        have = [(i, b) for i, b in found if b and get(b, number) is not None]
+        if have:
+            i, b = min(have, key=lambda ib: get(ib[1], number))
+            _put(summary, block, {**b, "of_bed": i})
+    if what.standard_errors:
+        summary["standard_errors"] = {**what.standard_errors(summary), "meaning": COMBINED_MEANING.format(n=n)}
     summary["error_bars"] = f"{n} beds combined"
-    summary.pop("bed_scatter", None)
+    for k in what.dropped:
+        summary.pop(k, None)
     ended = sorted({s.get("ended_by") for s in summaries if s.get("ended_by")})
     iters = [s.get("iterations") for s in summaries if s.get("iterations") is not None]
     conv = [s.get("converged") for s in summaries]  # None: one-way, nothing to converge
@@ -163,6 +158,20 @@ def _combine(out: Path, summary: dict, beds: dict, summaries: list[dict]) -> Non
                        "the mean over the beds; each bed's run, history and report are in its folder"}
 
 
+def _pop(tree: dict, path: str):
+    """Remove and return the entry at a dotted path of dicts (None where it is not)."""
+    *up, last = path.split(".")
+    node = get(tree, ".".join(up)) if up else tree
+    return node.pop(last, None) if isinstance(node, dict) else None
+
+
+def _put(tree: dict, path: str, value) -> None:
+    *up, last = path.split(".")
+    for p in up:
+        tree = tree.setdefault(p, {})
+    tree[last] = value
+
+
 def _write_files(case: dict, out: Path, summary: dict, done: dict) -> None:
     from ..scenes import registry
 
@@ -172,7 +181,7 @@ def _write_files(case: dict, out: Path, summary: dict, done: dict) -> None:
     folders = [out / "beds" / f"bed_{i}" for i in done]
     # the other CSVs averaged column by column; not the scene's own tables (their numbers are the combined
     # summary's, to full precision, where the beds' CSVs hold 9 digits)
-    made = {item.file for item in own} | {"bearing_loads.csv"}
+    made = {item.file for item in own}
     for f in sorted(folders[0].glob("*.csv")):
         if f.name not in made and all((d / f.name).is_file() for d in folders[1:]):
             mean_csv([d / f.name for d in folders], out / f.name)
@@ -221,8 +230,9 @@ def mean_csv(paths: list[Path], target: Path) -> Path | None:
 
 
 # --------------------------------------------------------------------------- text and CSV rows
-def statistics_lines(beds: dict) -> list[str]:
-    """The beds' block of bearing_loads.txt: every displayed output's N, s, window SE, SE, intervals."""
+def statistics_lines(beds: dict, display) -> list[str]:
+    """The beds' block of a scene's text table: every output of ``display`` ((summary path, label, unit,
+    factor, decimals) each) with its N, s, window SE, SE, intervals."""
     out = beds["outputs"]
     n = beds["combined"]
     L = [f"Independent beds: {n} combined of {beds['requested']} (insertion seeds "
@@ -231,7 +241,7 @@ def statistics_lines(beds: dict) -> list[str]:
          f"intervals value ± t SE, Student t with {n - 1} degree{'s' * (n > 2)} of freedom "
          f"(t = {beds['t68']:.3f} for 68.3 %, {beds['t95']:.3f} for 95 %)",
          f"{'output':<28}{'value':>12}{'s':>10}{'window':>10}{'SE':>10}{'68 % interval':>24}{'95 % interval':>24}"]
-    for path, label, unit, f, d in DISPLAY:
+    for path, label, unit, f, d in display:
         o = out.get(path)
         if o is None:
             continue
@@ -246,7 +256,7 @@ def statistics_lines(beds: dict) -> list[str]:
 
 
 def statistics_csv_rows(beds: dict, prefix: str, keys) -> list[tuple[str, dict]]:
-    """Rows (name, {key: value}) of bearing_loads.csv for the outputs '<prefix>.<key>'."""
+    """Rows (name, {key: value}) of a scene's CSV for the outputs '<prefix>.<key>'."""
     out = {k: beds["outputs"].get(f"{prefix}.{k}") or {} for k in keys}
     rows = [("between_bed_sd", {k: o.get("between_bed_sd") for k, o in out.items()}),
             ("within_window_se", {k: o.get("within_window_se") for k, o in out.items()})]

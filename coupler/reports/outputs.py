@@ -49,11 +49,25 @@ class LinePlot:
 
 
 @dataclass(frozen=True)
+class BarChart:
+    """Grouped bars as PNG: one group per entry of ``groups`` (its tick label), one bar per series
+    ``(label, {group: value}, {group: error bar} or None)``; a series without values is left out."""
+    file: str
+    groups: list[str]
+    series: list[tuple]
+    xlabel: str
+    ylabel: str
+    title: str
+
+
+@dataclass(frozen=True)
 class HistoryPlot:
-    """The coupling loop's history as PNG: the sag (history key ``sag_mid_m``) and the residuals
-    with their sampling noise per iteration."""
+    """The coupling loop's history as PNG: the scene's sag (history entry ``sag_key``, m, drawn in mm
+    against ``sag_label``) and the residuals with their sampling noise per iteration."""
     file: str
     history: list[dict]
+    sag_key: str
+    sag_label: str
 
 
 @dataclass(frozen=True)

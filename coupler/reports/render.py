@@ -301,8 +301,7 @@ def render(out: Path) -> list[Path]:
     name = summary.get("case", out.name)
     for view in VIEWS:
         text = vtk.vtkTextActor()
-        what = ("oblique view" if view == "oblique" else "view along the plate's width (y)"
-                if pic.along_y else "view along the belt axis (x)")
+        what = "oblique view" if view == "oblique" else pic.side_view
         text.SetInput(f"{name}: {what}\n"
                       f"displacements drawn x {f:g} ({label.split(' ')[0]}"
                       + (" and particles" if parts is not None else "") + "); "

@@ -122,9 +122,9 @@ def _history_plot(path: Path, p: outputs.HistoryPlot):
     history = p.history
     it = [h["iteration"] for h in history]
     fig, ax = plt.subplots(1, 2, figsize=(9, 3.6), dpi=120)
-    ax[0].plot(it, [1e3 * h["sag_mid_m"] for h in history], "o-")
+    ax[0].plot(it, [1e3 * h[p.sag_key] for h in history], "o-")
     ax[0].set_xlabel("coupling iteration")
-    ax[0].set_ylabel("mid-span sag [mm]")
+    ax[0].set_ylabel(p.sag_label)
     du = [(h["iteration"], h["residual_displacement"]) for h in history if h["residual_displacement"] is not None]
     df = [(h["iteration"], h["residual_load"]) for h in history if h["residual_load"] is not None]
     nu = [(h["iteration"], h["noise_displacement"]) for h in history if h.get("noise_displacement")]
@@ -145,6 +145,34 @@ def _history_plot(path: Path, p: outputs.HistoryPlot):
     for a in ax:
         a.grid(True, alpha=0.3)
         a.xaxis.set_major_locator(MaxNLocator(integer=True))
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def _bar_chart(path: Path, c: outputs.BarChart):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    series = [x for x in c.series if x[1]]
+    keys = list(c.groups)
+    xs = np.arange(len(keys))
+    w = 0.8 / len(series)
+    fig, ax = plt.subplots(figsize=(8.4, 4.2), dpi=120)
+    for i, (label, vals, err) in enumerate(series):
+        y = [vals.get(k, np.nan) for k in keys]
+        yerr = [err.get(k) or 0.0 for k in keys] if err else None
+        ax.bar(xs + (i - (len(series) - 1) / 2) * w, y, w, label=label, yerr=yerr, capsize=3,
+               error_kw={"lw": 1.2}, zorder=2)
+    ax.axhline(0, color="k", lw=0.8)
+    ax.set_xticks(xs, keys)
+    ax.set_xlabel(c.xlabel)
+    ax.set_ylabel(c.ylabel)
+    ax.set_title(c.title)
+    ax.grid(True, axis="y", alpha=0.3, zorder=0)
+    ax.legend(fontsize=8, loc="upper left", frameon=False)
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
@@ -188,8 +216,9 @@ def _structure_field(path: Path, f: outputs.StructureField):
 
 
 _WRITERS = {outputs.Table: _table, outputs.Rows: _rows, outputs.Text: _text, outputs.LinePlot: _line_plot,
-            outputs.HistoryPlot: _history_plot, outputs.ShellField: _shell_field, outputs.WallField: _wall_field,
-            outputs.ParticleField: _particle_field, outputs.StructureField: _structure_field}
+            outputs.BarChart: _bar_chart, outputs.HistoryPlot: _history_plot, outputs.ShellField: _shell_field,
+            outputs.WallField: _wall_field, outputs.ParticleField: _particle_field,
+            outputs.StructureField: _structure_field}
 
 
 def case_file_as_run(out: Path) -> Path:

@@ -1,5 +1,5 @@
 """The end of every run, whatever its status: rendered pictures (when the run wrote its
-3D files), the bearing-load chart, report.html.
+3D files), the scene's charts from summary.json (Scene.charts), report.html.
 
 Called by coupler/run/runner.py after the final summary.json is written. It never raises:
 a report that cannot be built is a warning line (on stderr and in summary.json), never
@@ -14,6 +14,7 @@ import sys
 import time
 from pathlib import Path
 
+from . import results
 from .results import write_summary
 
 # A multi-bed run's beds show one bed's pictures (coupler/run/beds.py): the parent names a claim
@@ -76,9 +77,18 @@ def _has_3d_files(out: Path) -> bool:
     return (out / "belt.xdmf").exists() or any(out.glob("belt_*.xdmf"))
 
 
+def charts(out: Path, summary: dict) -> list[Path]:
+    """The scene's charts (Scene.charts) from the summary the run wrote, through the one writer."""
+    from ..scenes import registry
+
+    scene = registry().get(summary.get("kind"))
+    if scene is None or scene.charts is None:
+        return []
+    return results.write(out, scene.charts(json.loads((Path(out) / "summary.json").read_text())))
+
+
 def finish(out: Path, summary: dict, quiet: bool = False) -> list[str]:
     """Pictures and report.html for the run in ``out``; returns the warnings it raised."""
-    from .report_charts import plot_bearing_loads
     from .report_html import failure_page, write_report
 
     out = Path(out)
@@ -90,7 +100,7 @@ def finish(out: Path, summary: dict, quiet: bool = False) -> list[str]:
         info["render"] = f"not rendered: the multi-bed run shows the pictures of {taken}"
     elif _has_3d_files(out):
         steps.append(("pictures", lambda: render_pictures(out)))
-    steps.append(("bearing-load chart", lambda: plot_bearing_loads(out)))
+    steps.append(("charts", lambda: charts(out, summary)))
     for name, step in steps:
         try:
             got = step()

@@ -236,9 +236,17 @@ def run_beds(case: dict, checks: list, out, quiet: bool = False, resume: bool = 
     return summary
 
 
-# One bed's pictures for the combined report (the shape of one bed; the numbers are the mean's)
-BED_PICTURES = ("scene_oblique.png", "scene_axial.png", "deflection_longitudinal.png", "section_midspan.png",
-                "convergence.png")
+def bed_pictures(bed: dict) -> list[str]:
+    """One bed's pictures for the combined report, the shape of one bed: the rendered scene, the scene's
+    figures (Scene.figures) and the loop's convergence, not the scene's charts (Scene.charts: made again
+    from the mean's numbers)."""
+    from ..reports.report_html import CONVERGENCE, RENDERED
+    from ..scenes import registry
+
+    scene = registry().get(bed.get("kind"))
+    figures = scene.figures if scene else ()
+    charted = {c.file for c in (scene.charts(bed) if scene and scene.charts else [])}
+    return [f for f, _ in (*RENDERED, *figures, *CONVERGENCE) if f not in charted]
 
 
 @contextlib.contextmanager
@@ -263,7 +271,8 @@ def _render_once(out: Path):
 def _pictures_of_one_bed(out: Path, summary: dict, claim: Path | None = None) -> None:
     """Copy the pictures of one bed done to the top of RESULTS — the bed that rendered its scene
     (it took ``claim``), else the first done —, and say whose they are."""
-    done = [i for i, s in bed_summaries(out).items() if s.get("status") == "done"]
+    found = bed_summaries(out)
+    done = [i for i, s in found.items() if s.get("status") == "done"]
     if not done:
         return
     try:
@@ -273,7 +282,7 @@ def _pictures_of_one_bed(out: Path, summary: dict, claim: Path | None = None) ->
     pick = next((i for i in done if rendered is not None and bed_folder(out, i).resolve() == rendered.resolve()),
                 done[0])
     src = bed_folder(out, pick)
-    copied = [name for name in BED_PICTURES if (src / name).is_file()]
+    copied = [name for name in bed_pictures(found[pick]) if (src / name).is_file()]
     for name in copied:
         shutil.copy(src / name, out / name)
     if copied:

@@ -28,6 +28,7 @@ class Picture:
     supports_word: str = "supports"  # what the title calls them ("rolls", "frames")
     note: str = ""  # appended to the title (what is drawn but not modelled)
     along_y: bool = False  # the second view looks along y (the plate's deflection line), else along x
+    side_view: str = "view along the belt axis (x)"  # what the second view's title calls it
 
 
 @dataclass(frozen=True)
@@ -53,6 +54,33 @@ class StudyOutput:
         """The unit the scaled value is shown in (m x 1e3 -> mm)."""
         named = {("m", 1e3): "mm", ("m", 1e6): "µm"}.get((self.unit, self.scale))
         return named or (self.unit if self.scale == 1.0 else f"{self.unit} x {self.scale:g}")
+
+
+@dataclass(frozen=True)
+class ReportTable:
+    """One table of a run's report.html (coupler/reports/report_html.py), worded by the scene: a heading,
+    the column heads and the rows' cells as text. ``align``: one letter per column, 'l' left, 'r' right,
+    's' the run's own value (right, highlighted); ``note`` a line under the table (``note_id`` its id)."""
+    title: str
+    id: str  # the table's HTML id
+    header: tuple
+    rows: list  # [[cell, ...], ...], every cell a string
+    align: str
+    note: str = ""
+    note_id: str = ""
+
+
+@dataclass(frozen=True)
+class BedOutputs:
+    """What a run of independent beds (coupler/reports/bed_report.py) makes of the beds' summaries."""
+    combined: tuple  # summary sections averaged over the beds, each '*_se*' entry the combined SE of its value
+    same_in_every_bed: tuple = ()  # sections taken from the first bed (the FE model, the closed forms)
+    # (dotted path of a block, dotted path of a number in it): the block is the one of the bed where that
+    # number is least (positions cannot be averaged), with 'of_bed'
+    least: tuple = ()
+    # standard_errors(combined summary) -> summary['standard_errors'] of the combination (without 'meaning')
+    standard_errors: Callable | None = None
+    dropped: tuple = ()  # sections of a one-bed summary that a combination drops (a one-bed run's own note)
 
 
 @dataclass(frozen=True)
@@ -86,6 +114,20 @@ class Scene:
     # study_outputs(summary) -> [StudyOutput]: a run's headline numbers for a study (coupler/study/), the
     # same names for any summary (None values where a run has none); None: the study shows times only
     study_outputs: Callable | None = None
+    # report_tables(summary) -> [ReportTable]: the scene's tables in report.html, in order (coupler/reports/report_html.py)
+    report_tables: Callable | None = None
+    # charts(summary) -> [coupler.reports.outputs objects]: the charts made from summary.json at the end of every
+    # run, whatever its status (coupler/reports/run_report.py); [] where the run has not got their numbers
+    charts: Callable | None = None
+    # (file, caption) of the scene's PNGs report.html shows, in order, after the rendered scene, before convergence.png
+    figures: tuple = ()
+    sag_history_key: str | None = None  # the history entry (m) report.html's convergence table shows as the sag
+    # history_of(summary) -> the coupling history report.html shows (None: summary['history'])
+    history_of: Callable | None = None
+    bed_outputs: BedOutputs | None = None  # what a multi-bed run combines (None: the 'dem' counts only)
+    # what the loop's spill guard advises (coupler/coupling/fixed_point.py), and the key of a load too large
+    spill_advice: str = "Make the load smaller or pour it narrower."
+    load_key: str | None = None
 
 
 def registry() -> dict[str, Scene]:

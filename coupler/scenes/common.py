@@ -175,14 +175,20 @@ def record_loop(summary, res, mode=None):
 
 
 def loop_settings(case, radius, **extra) -> LoopSettings:
+    """The loop's settings from the case's shared sections, the guards' advice the scene's (Scene.spill_advice,
+    Scene.load_key); ``extra``: the scene's own (self-weight, belt speed, steady signals)."""
+    from . import registry
+
     d, cp = case["dem"], case["coupling"]
+    scene = registry()[case["case"]["kind"]]
     return LoopSettings(max_iterations=cp["max_iterations"], tolerance_displacement=cp["tolerance_displacement"],
                         tolerance_load=cp["tolerance_load"], relaxation=cp["relaxation"],
                         relaxation_factor=cp["relaxation_factor"], average_time=d["average_time"],
                         sample_interval=d["sample_interval"], relax_time=d["relax_time"],
                         swap_relax_time=d["relax_time"] / 4, max_jump=d["max_jump"], radius=radius,
                         mode=cp["mode"], lost_fraction_limit=d["lost_fraction_limit"],
-                        spill_fraction_limit=d["spill_fraction_limit"],
+                        spill_fraction_limit=d["spill_fraction_limit"], spill_advice=scene.spill_advice,
+                        load_key=scene.load_key,
                         steady_wait_windows=d["steady_wait_windows"],
                         target_error=d["target_error"], max_average_time=d["max_average_time"],
                         # 'contact' samples the contacts over one more window per iteration

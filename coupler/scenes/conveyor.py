@@ -41,7 +41,7 @@ from ..case.sections import (COUPLING, DEM, MAX_CENTRE_ROLL, MAX_ELEMENT, MAX_LA
     MAX_ROLL_GAP, MAX_SIM_TIME, MAX_TENSION, MIN_BELT_WIDTH, MIN_LAYER, OUTPUT, SEED_DOC, TRANSFER,
     check_layer, check_seed, check_windows)
 from ..run.timing import Timers
-from . import Picture, Scene, conveyor_beds, conveyor_energy, conveyor_fidelity
+from . import Picture, Scene, conveyor_beds, conveyor_energy, conveyor_fidelity, conveyor_page
 from .belt_output import ROLL_DIAMETER_DRAWN, roll_cylinders
 from .common import (SceneCheckpoints, ShellWallProblem, close_dem, history_reporter, loop_settings, make_dem,
                      record_loop)
@@ -539,6 +539,9 @@ PLUGIN = Scene(kind="conveyor", doc="a troughed belt over three-roll idler stati
                choose=lambda path, case, ch: conveyor_fidelity.choose(path, case, ch, build_model),
                bed_pressure=bed_pressure, transfer_keys=("bulk", "radius", "belt"), seed_key=("bulk", "seed"),
                picture=picture, bed_files=bearing_files, study_outputs=study_outputs,
+               report_tables=conveyor_page.report_tables, charts=conveyor_page.charts, figures=conveyor_page.FIGURES,
+               sag_history_key="sag_mid_m", bed_outputs=conveyor_page.BED_OUTPUTS, load_key="bulk.cross_section",
+               spill_advice="Reduce bulk.cross_section, pour it narrower (bulk.fill_width) or widen the belt (belt.width).",
                # the bearing loads' radial components, the sag, the flexure resistance (the axial loads are zero
                # by construction)
                target_outputs=r"^(bearing_loads_middle_station_N\.Fr\w+|metrics\.sag_mid_span_m|"

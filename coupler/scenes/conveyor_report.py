@@ -4,7 +4,9 @@ CSV and PNG, and the belt, its DEM wall and the particles as ParaView files — 
 (coupler/reports/outputs.py) that coupler/reports/results.py writes."""
 from __future__ import annotations
 
+import csv
 import math
+from pathlib import Path
 
 import numpy as np
 
@@ -12,9 +14,9 @@ from adapters.interfaces import G
 
 from ..baselines import analytic, flexure
 from ..baselines.bearing_loads import bearing_loads
-from ..reports.main_resistance import bearing_text
 from ..reports.outputs import (HistoryPlot, LinePlot, ParticleField, Rows, ShellField, StructureField, Table, Text,
                                WallField)
+from .conveyor_resistance import bearing_text
 
 TABLE1_KEYS = ("Fr1a", "Fr1b", "Fa1", "Fr2a", "Fr2b", "Fr3a", "Fr3b", "Fa3")
 
@@ -169,7 +171,7 @@ def report(case, summary, bm, model, res, belt_only, parts, unc=None) -> list:
                                   {"undeformed": 1e3 * x[sec, 2], "deformed (x 1)": 1e3 * (x[sec, 2] + sol.u[sec, 2])},
                                   "y across the belt [m]", "z [mm]", f"transverse section at mid-span x = {xm:g} m"))
     if case["output"]["plots"]:
-        files.append(HistoryPlot("convergence.png", history))
+        files.append(HistoryPlot("convergence.png", history, "sag_mid_m", "mid-span sag [mm]"))
     if case["output"]["vtk"]:
         files += [StructureField("belt.xdmf", model, sol), ShellField("belt.vtu", mesh, sol.u),
                   WallField("belt_traction.vtu", fac, ff.mean), ParticleField("particles.vtu", parts)]
@@ -213,10 +215,40 @@ def baseline_params(case, m_B) -> dict:
             "a": b["pitch"], "rho": m["bulk_density"], "v": b["speed"], "m_B": m_B, "tensions": (b["tension"],)}
 
 
+SCATTER_CSV = Path(__file__).resolve().parents[2] / "docs" / "bed_scatter.csv"
+SCATTER_COLUMNS = ("output", "relative_sd", "beds", "scene", "source")
+# The measured relative standard deviation between beds that differ only in their insertion
+# seed (six beds of cases/three_idlers_quick, all done, measured before dem.beds existed). The
+# coverage benchmark (benchmarks/error_coverage.py, ten beds of the seed scene) replaces it: SCATTER_CSV
+# with SCATTER_COLUMNS, read by typical_scatter.
+MEASURED_SCATTER = {"Fr1a": 0.007, "Fr1b": 0.011, "Fr2a": 0.010, "Fr2b": 0.007, "Fr3a": 0.023, "Fr3b": 0.011,
+                    "sag_mid_span": 0.018}
+MEASURED_SOURCE = ("six beds of cases/three_idlers_quick differing only in bulk.seed", 6, "three_idlers_quick")
+
+
+def typical_scatter(path: Path = SCATTER_CSV) -> dict:
+    """{output: {relative_sd, beds, scene, source}}: the measured typical bed-to-bed scatter a one-bed
+    run quotes beside its error bars, from ``path`` when it exists and reads, else the six-bed
+    measurement (the entry says which, and why)."""
+    why = None
+    if Path(path).is_file():
+        try:
+            with open(path, newline="", encoding="utf-8") as fh:
+                rows = list(csv.DictReader(fh))
+            out = {r["output"]: {"relative_sd": float(r["relative_sd"]), "beds": int(r["beds"]), "scene": r["scene"],
+                                 "source": r["source"]} for r in rows}
+            if out:
+                return out
+            why = f"{path} has no rows"
+        except (OSError, KeyError, ValueError, TypeError) as exc:
+            why = f"{path} unreadable ({type(exc).__name__}: {exc})"
+    src, beds, scene = MEASURED_SOURCE
+    return {k: {"relative_sd": v, "beds": beds, "scene": scene, "source": src + (f"; {why}" if why else "")}
+            for k, v in MEASURED_SCATTER.items()}
+
+
 def one_bed_scatter(loads: dict, sag: float) -> dict:
     """The note a one-bed run carries: the measured typical scatter between beds of its outputs."""
-    from ..statistics.bed_statistics import typical_scatter
-
     t = typical_scatter()
     values = {**loads, "sag_mid_span": sag}
     return {"beds": 1, "meaning": f"every standard error of this run is {ONE_BED}; the scatter between particle "
@@ -233,6 +265,16 @@ def _scatter_line(note: dict) -> str:
             f"{'; '.join(note['source'])} (relative sd) is " + ", ".join(
                 f"{'sag' if k == 'sag_mid_span' else k} {100 * v:.1f} %" for k, v in rel.items())
             + ", and is not in it: set dem.beds = 2 or more for error bars that contain it")
+
+
+# The outputs in the beds' block of bearing_loads.txt: (summary path, label, unit, factor, decimals)
+DISPLAY = (*((f"bearing_loads_middle_station_N.{k}", k, "N", 1.0, 2) for k in TABLE1_KEYS),
+           ("metrics.sag_mid_span_m", "mid-span sag", "mm", 1e3, 3),
+           ("metrics.roll_load_total_N", "all rolls, vertical", "N", 1.0, 1),
+           ("flexure_resistance.resistance_N", "flexure resistance", "N", 1.0, 3),
+           ("flexure_resistance.per_metre_N_per_m", "flexure resistance", "N/m", 1.0, 3),
+           ("main_resistance.sum_N_per_m", "main resistance, carrying strand", "N/m", 1.0, 2),
+           ("main_resistance.f_equivalent", "equivalent DIN 22101 f", "-", 1.0, 4))
 
 
 def bearing_files(case, summary, table=None) -> list:
@@ -270,7 +312,7 @@ def bearing_files(case, summary, table=None) -> list:
              "rotating mass left out)")
     text += bearing_text(summary.get("main_resistance"), n)
     if n >= 2:
-        text += "\n\n" + "\n".join(statistics_lines(summary["beds"]))
+        text += "\n\n" + "\n".join(statistics_lines(summary["beds"], DISPLAY))
     elif summary.get("bed_scatter"):
         text += "\n" + _scatter_line(summary["bed_scatter"])
     files = [Text("bearing_loads.txt", text)]

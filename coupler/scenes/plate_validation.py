@@ -29,7 +29,7 @@ from ..reports.outputs import LinePlot, ParticleField, ShellField, StructureFiel
 from ..case.schema import Key, Section
 from ..case.sections import COUPLING, DEM, MAX_MODULUS, OUTPUT, SEED_DOC, TRANSFER, check_seed, check_windows
 from ..run.timing import Timers
-from . import Picture, Scene, StudyOutput
+from . import Picture, ReportTable, Scene, StudyOutput
 from .common import (SceneCheckpoints, ShellWallProblem, close_dem, history_reporter, loop_settings, make_dem,
                      nodal_forces, record_loop)
 
@@ -317,7 +317,8 @@ def picture(case, summary, out) -> Picture:
     R = 0.02 * p["length"]
     z = -(p["thickness"] / 2 + R)
     lines = [((x, -0.05 * p["width"], z), (x, 1.05 * p["width"], z), R) for x in (0.0, p["length"])]
-    return Picture(xdmf, f"plate ({xdmf.stem.split('_', 1)[1]})", p["thickness"], p["length"], lines, along_y=True)
+    return Picture(xdmf, f"plate ({xdmf.stem.split('_', 1)[1]})", p["thickness"], p["length"], lines, along_y=True,
+                   side_view="view along the plate's width (y)")
 
 
 def check(path, c):
@@ -356,9 +357,33 @@ def study_outputs(s: dict) -> list:
     return out
 
 
+def report_tables(s: dict) -> list:
+    """report.html's table: per element type, the deflections and errors."""
+    from ..reports.report_html import _pct
+
+    rows = []
+    for ct, e in (s.get("element_types") or {}).items():
+        if "w_max_dem_m" not in e:
+            continue
+        rows.append([ct, f"{1e3 * e['w_max_dem_m']:.4f}", f"{1e3 * e['w_max_uniform_m']:.4f}",
+                     f"{1e3 * e['w_max_closed_form_m']:.4f}", _pct(e.get("error_max_deflection")),
+                     _pct(e.get("error_vs_closed_form")), str(e.get("iterations")), str(e.get("ended_by"))])
+    return [ReportTable("Plate validation: maximum deflection [mm]", "plate",
+                        ("elements", "FE, DEM load", "FE, uniform pressure", "closed form", "error vs uniform",
+                         "error vs closed form", "iterations", "ended by"), rows, "lsrrrrrl")] if rows else []
+
+
+def history_of(s: dict):
+    """The history report.html shows: one loop per element type, the first type's."""
+    if s.get("history") is None and s.get("element_types"):
+        return next(iter(s["element_types"].values())).get("history")
+    return s.get("history")
+
+
 PLUGIN = Scene(kind="plate_validation", doc="a plate on two line supports under a settled particle bed",
                sections={"plate": PLATE, "bulk": BULK, "dem": DEM, "transfer": TRANSFER,
                          "coupling": COUPLING, "output": OUTPUT},
                run=run, check=check, budget=estimate, bed_pressure=bed_pressure,
                transfer_keys=("bulk", "radius", "plate"), picture=picture, moved_sections={"particles": "bulk"},
-               resumable=True, study_outputs=study_outputs)
+               resumable=True, study_outputs=study_outputs, report_tables=report_tables, history_of=history_of,
+               figures=tuple((f"deflection_{ct}.png", f"Deflection line, {ct} elements") for ct in ("triangle6", "quad9")))

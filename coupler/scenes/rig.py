@@ -315,4 +315,5 @@ PLUGIN = Scene(kind="test_rig", doc="the seed's static test rig: a belt between 
                run=run, check=check, particles=lambda case: {"radius": material(case).radius, **case["bulk"]},
                budget=estimate, structure=lambda case: (lambda bm, model: (bm.mesh, model))(*build_model(case)),
                transfer_keys=("bulk", "diameters", "belt"), picture=picture, moved_sections={"gravel": "bulk"},
-               resumable=True, study_outputs=study_outputs)
+               resumable=True, study_outputs=study_outputs, sag_history_key="sag_max_m",
+               figures=(("deflection_longitudinal.png", "Centre-line deflection against the string value"),))

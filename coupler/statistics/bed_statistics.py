@@ -16,17 +16,14 @@ are value +- t SE with Student's t of N - 1 degrees of freedom at 68.27 % (one s
 coverage) and 95 %. One bed has no s: its SE is its window's (labelled so), no interval.
 
 Also here: the mean over beds of every number a summary holds (``combine_tree``, which
-pairs each ``*_se*`` key with its value), and the measured typical bed-to-bed scatter that a
-one-bed run quotes beside its error bars (``typical_scatter``; bed_scatter.csv in the docs
-folder when the coverage benchmark has written one, else the six-bed measurement below).
+pairs each ``*_se*`` key with its value). The measured typical bed-to-bed scatter that a
+one-bed run quotes is the scene's (the conveyor's: coupler/scenes/conveyor_report.py typical_scatter).
 """
 from __future__ import annotations
 
-import csv
 import math
 import re
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
@@ -188,35 +185,3 @@ def _se_key(tree: dict, parts: list) -> list:
         else:
             node = node[int(p)]
     raise KeyError(".".join(parts))
-
-
-# --------------------------------------------------------------------------- one bed's note
-SCATTER_CSV = Path(__file__).resolve().parents[2] / "docs" / "bed_scatter.csv"
-SCATTER_COLUMNS = ("output", "relative_sd", "beds", "scene", "source")
-# The measured relative standard deviation between beds that differ only in their insertion
-# seed (six beds of cases/three_idlers_quick, all done, measured before dem.beds existed). The
-# coverage benchmark (benchmarks/error_coverage.py, ten beds of the seed scene) replaces it: SCATTER_CSV
-# with SCATTER_COLUMNS, read by typical_scatter.
-MEASURED_SCATTER = {"Fr1a": 0.007, "Fr1b": 0.011, "Fr2a": 0.010, "Fr2b": 0.007, "Fr3a": 0.023, "Fr3b": 0.011,
-                    "sag_mid_span": 0.018}
-MEASURED_SOURCE = ("six beds of cases/three_idlers_quick differing only in bulk.seed", 6, "three_idlers_quick")
-
-
-def typical_scatter(path: Path = SCATTER_CSV) -> dict:
-    """{output: {relative_sd, beds, scene, source}}: from ``path`` when it exists and reads,
-    else the six-bed measurement (the entry says which, and why)."""
-    why = None
-    if Path(path).is_file():
-        try:
-            with open(path, newline="", encoding="utf-8") as fh:
-                rows = list(csv.DictReader(fh))
-            out = {r["output"]: {"relative_sd": float(r["relative_sd"]), "beds": int(r["beds"]), "scene": r["scene"],
-                                 "source": r["source"]} for r in rows}
-            if out:
-                return out
-            why = f"{path} has no rows"
-        except (OSError, KeyError, ValueError, TypeError) as exc:
-            why = f"{path} unreadable ({type(exc).__name__}: {exc})"
-    src, beds, scene = MEASURED_SOURCE
-    return {k: {"relative_sd": v, "beds": beds, "scene": scene, "source": src + (f"; {why}" if why else "")}
-            for k, v in MEASURED_SCATTER.items()}

@@ -203,7 +203,7 @@ def _zip_groups(path, zipped, axes) -> list[list[str]]:
     if not isinstance(zipped, list) or not all(isinstance(g, list) and all(isinstance(k, str) for k in g)
                                                for g in zipped):
         raise CaseError(path, "study.zip", zipped, "a list of lists of axis names, e.g. "
-                        "[[\"belt.tension\", \"belt.pitch\"]]")
+                        "[[\"belt.tension\", \"belt.speed\"]]")
     seen = set()
     for g in zipped:
         for k in g:

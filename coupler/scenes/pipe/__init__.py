@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 
 from ...preflight import budget
-from .. import Scene
+from .. import BedOutputs, Scene
 from . import dem, schema
 
 
@@ -69,4 +69,8 @@ PLUGIN = Scene(kind="pipe_conveyor", doc="a pipe conveyor: the belt formed into 
                transfer_keys=("bulk", "radius", "pipe"), picture=_picture, seed_key=("bulk", "seed"),
                bed_files=_bed_files, choose=_choose,
                target_outputs=r"^(metrics\.roll_contact_N\.s\d+_r\d+|metrics\.sag_mid_m)$", resumable=True,
-               study_outputs=_study_outputs)
+               study_outputs=_study_outputs, sag_history_key="sag_mid_m",
+               # a multi-bed run's mean: the metrics; the FE model and the belt the same in every bed; the membrane
+               # forces of the bed with the least
+               bed_outputs=BedOutputs(combined=("metrics",), same_in_every_bed=("mode", "fe", "belt_section"),
+                                      least=(("metrics.membrane_forces", "n_min_N_per_m"),)))

@@ -179,7 +179,7 @@ def report(case, summary, pm, model, res, empty, parts, unc) -> list:
              Text("pipe.txt", text(case, summary))]
     if case["output"]["plots"]:
         files += [roll_plot("roll_forces.png", pm, summary["empty"], loaded, summary["metrics"]["roll_contact_se_N"]),
-                  HistoryPlot("convergence.png", res.history)]
+                  HistoryPlot("convergence.png", res.history, "sag_mid_m", "mid-span sag [mm]")]
     F = res.nodal_forces
     files.append(Table("nodal_forces.csv", {"x": pm.mesh.nodes[:, 0], "y": pm.mesh.nodes[:, 1], "z": pm.mesh.nodes[:, 2],
                                             "Fx": F[:, 0], "Fy": F[:, 1], "Fz": F[:, 2]},

@@ -1,7 +1,7 @@
 """The conveyor's main resistance (summary['main_resistance'], built by
 coupler/scenes/conveyor_energy.py; docs/energy.md) as a person reads it: the rows of report.html's
-table and the lines appended to bearing_loads.txt. Here, with the reports, because both report.html
-(report_html.py) and the scene's text table (coupler/scenes/conveyor_report.py) show it."""
+table (conveyor_page.py) and the lines appended to bearing_loads.txt (conveyor_report.py), a module
+of its own so that neither of those imports conveyor_energy.py."""
 from __future__ import annotations
 
 import math

@@ -12,16 +12,31 @@ sys.path.insert(0, str(ROOT))
 os.environ["COUPLER_BED_CACHE"] = "off"
 
 
+# The engines by what a test asks for: a program on PATH, or a Python package (the Debian package of each)
+ENGINE_PACKAGES = {"liggghts": "liggghts", "mpirun": "openmpi-bin"}
+PYTHON_ENGINES = {"dolfinx": "python3-dolfinx"}
+
+
 def need(tool: str) -> str:
-    """The path of an engine a test needs. The project installs its engines (./setup.sh): a missing
-    one fails the test that needs it, saying how to fix it, instead of skipping it."""
+    """The path of an engine a test needs (a program, or DOLFINx's package). The project installs its
+    engines (./setup.sh): a missing one fails the test that needs it, saying how to fix it, instead of
+    skipping it."""
     import shutil
 
+    if tool in PYTHON_ENGINES:
+        import importlib
+
+        try:
+            return importlib.import_module(tool).__file__
+        except Exception as exc:  # noqa: BLE001 - any import failure is the engine missing
+            pytest.fail(f"'{tool}' does not import ({type(exc).__name__}: {exc}): ./setup.sh installs it (Debian "
+                        f"package {PYTHON_ENGINES[tool]}); a missing engine fails the tests that need it, it does "
+                        "not skip them", pytrace=False)
     path = shutil.which(tool)
     if path is None:
         pytest.fail(f"'{tool}' is not on PATH: ./setup.sh installs it (Debian package "
-                    f"{ {'liggghts': 'liggghts', 'mpirun': 'openmpi-bin'}.get(tool, tool) }); a missing engine "
-                    "fails the tests that need it, it does not skip them")
+                    f"{ENGINE_PACKAGES.get(tool, tool)}); a missing engine fails the tests that need it, it does "
+                    "not skip them")
     return path
 
 

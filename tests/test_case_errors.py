@@ -4,7 +4,7 @@ import re
 
 import pytest
 
-from conftest import ROOT
+from conftest import ROOT, need
 
 QUICK = ROOT / "cases" / "beam_validation_quick" / "case.toml"
 
@@ -231,11 +231,9 @@ def test_a_seed_liggghts_cannot_take_is_refused(tmp_path, cli, seed):
 
 
 def test_a_relative_executable_is_resolved_where_the_user_runs(tmp_path, cli):
-    import shutil
-
     (tmp_path / "bin").mkdir()
     exe = tmp_path / "bin" / "liggghts"
-    exe.symlink_to(shutil.which("liggghts"))
+    exe.symlink_to(need("liggghts"))
     d = make_case(tmp_path, lambda t: t.replace("[dem]\n", '[dem]\nexecutable = "bin/liggghts"\n'))
     res = cli("check", d, cwd=tmp_path)
     assert res.returncode == 0, res.stderr

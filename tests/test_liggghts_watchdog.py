@@ -172,9 +172,9 @@ def test_launcher_command_lines():
     (a hostfile, a mapping), or srun inside a Slurm allocation."""
     from adapters.liggghts_process import launch_command
 
-    if shutil.which("mpirun"):
-        cmd = launch_command("mpirun", 4, ("--hostfile", "/h", "--map-by", "node"))
-        assert cmd[0].endswith("mpirun") and cmd[-2:] == ["-np", "4"] and cmd.index("--hostfile") < cmd.index("-np")
+    need("mpirun")  # the project installs it: its absence fails here, the branch is not left out
+    cmd = launch_command("mpirun", 4, ("--hostfile", "/h", "--map-by", "node"))
+    assert cmd[0].endswith("mpirun") and cmd[-2:] == ["-np", "4"] and cmd.index("--hostfile") < cmd.index("-np")
     with pytest.raises(ValueError):
         launch_command("mpiexec.hydra", 2)
     if shutil.which("srun") is None:

@@ -28,7 +28,10 @@ import math
 import numpy as np
 import pytest
 
-from adapters import dolfinx_shell, interfaces  # noqa: E402  (the project installs DOLFINx: ./setup.sh)
+from conftest import need
+
+need("dolfinx")  # the project installs DOLFINx (./setup.sh): a failing import fails this module, with how to fix it
+from adapters import dolfinx_shell, interfaces  # noqa: E402
 
 from coupler.scenes.pipe.geometry import ring_mesh  # noqa: E402
 from coupler.scenes.pipe.ring import ring_solution  # noqa: E402

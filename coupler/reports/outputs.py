@@ -61,6 +61,13 @@ class BarChart:
 
 
 @dataclass(frozen=True)
+class Image:
+    """Pixels as PNG: (rows, columns, 3 or 4 channels) uint8, the top row first (a rendered view)."""
+    file: str
+    pixels: Any
+
+
+@dataclass(frozen=True)
 class HistoryPlot:
     """The coupling loop's history as PNG: the scene's sag (history entry ``sag_key``, m, drawn in mm
     against ``sag_label``) and the residuals with their sampling noise per iteration."""

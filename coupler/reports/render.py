@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import outputs, results
 from .results import case_file_as_run
 
 SIZE = (1200, 760)  # pixels
@@ -316,15 +317,18 @@ def render(out: Path) -> list[Path]:
         grab.SetInput(rw)
         grab.ReadFrontBufferOff()
         grab.Update()
-        path = out / f"scene_{view}.png"
-        w = vtk.vtkPNGWriter()
-        w.SetFileName(str(path))
-        w.SetInputConnection(grab.GetOutputPort())
-        w.Write()
+        written += results.write(out, [outputs.Image(f"scene_{view}.png", _pixels(grab.GetOutput()))])
         top.RemoveViewProp(text)
-        written.append(path)
     rw.Finalize()
     return written
+
+
+def _pixels(image) -> np.ndarray:
+    """A vtkImageData's pixels as (rows, columns, channels) uint8, the top row first (VTK's is the bottom)."""
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+
+    nx, ny, _ = image.GetDimensions()
+    return vtk_to_numpy(image.GetPointData().GetScalars()).reshape(ny, nx, -1)[::-1]
 
 
 def _particle_actor(vtk, pos, rad, speed):

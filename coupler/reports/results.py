@@ -1,8 +1,9 @@
 """The one writer of a run's result files: summary.json (write_summary, at every checkpoint
 the runner, the loop's history and the scenes ask for), and the CSVs, text tables, PNG plots
-and VTU/XDMF fields a scene or the beds' report hands over as coupler/reports/outputs.py
-objects (write). Nothing else in coupler/ dumps a summary or renders a result file
-(tests/test_results_writer.py)."""
+and VTU/XDMF fields a scene, the beds' report or the renderer hands over as coupler/reports/outputs.py
+objects (write). Nothing else in coupler/ dumps a summary or renders a result file; the modules that
+write files of their own (run bookkeeping, report.html, a study's files) are named, each with why, in
+tests/test_results_writer.py."""
 from __future__ import annotations
 
 import csv
@@ -178,6 +179,12 @@ def _bar_chart(path: Path, c: outputs.BarChart):
     plt.close(fig)
 
 
+def _image(path: Path, p: outputs.Image):
+    from PIL import Image  # matplotlib's own PNG library
+
+    Image.fromarray(np.ascontiguousarray(p.pixels, dtype=np.uint8)).save(path, format="PNG")
+
+
 def _shell_field(path: Path, f: outputs.ShellField):
     """VTU (meshio): what the renderer reads (VTK's XDMF reader crashes on DOLFINx 0.9's XDMF,
     whose grids share their mesh through xpointer includes)."""
@@ -216,8 +223,8 @@ def _structure_field(path: Path, f: outputs.StructureField):
 
 
 _WRITERS = {outputs.Table: _table, outputs.Rows: _rows, outputs.Text: _text, outputs.LinePlot: _line_plot,
-            outputs.BarChart: _bar_chart, outputs.HistoryPlot: _history_plot, outputs.ShellField: _shell_field,
-            outputs.WallField: _wall_field, outputs.ParticleField: _particle_field,
+            outputs.BarChart: _bar_chart, outputs.Image: _image, outputs.HistoryPlot: _history_plot,
+            outputs.ShellField: _shell_field, outputs.WallField: _wall_field, outputs.ParticleField: _particle_field,
             outputs.StructureField: _structure_field}
 
 

@@ -22,6 +22,7 @@ linearisation: ``docs/shell-theory.md``. Public API (SI units: m, N, Pa, kg)::
     ShellModel(..., ties=[Tie(pairs, normal, "sliding" | "welded" | "periodic", unilateral=True)])  # sol.ties
     ShellModel(..., initial_curvature=k0)  # k0 (n_cells, 3) [1/m] per input cell, frame of the
                     #   input cell's right-hand corner-order normal; cylinder_forming_curvature(...)
+    ShellModel(..., initial_curvature=k0, initial_strain=e0)  # e0 (n_cells, 3) membrane strain, same frame
     model.write("out.xdmf" or "out.pvd", sol)
     model.n_dofs, model.timings   # {"mesh", "compile", "assembly", "factorisation"} [s]
     model.section, model.material # the ShellSection used; the material/section passed in
@@ -137,12 +138,16 @@ class ShellModel:
     corner order (v0, v1, v2 of a triangle: (x1 - x0) x (x2 - x0); v0..v3 of a quad:
     (x2 - x0) x (x3 - x1); :func:`~adapters.interfaces.input_cell_normals`), e2 = e3 x e1;
     curvature positive when the fibres at +z (along e3) are the longer ones. Held whatever
-    cell orientation DOLFINx keeps (per-cell sign). M = D (kappa + k0), N = A eps + B (kappa + k0)."""
+    cell orientation DOLFINx keeps (per-cell sign). ``initial_strain`` (with ``initial_curvature``
+    only): (n_cells, 3) membrane strain (eps11, eps22, 2 eps12) of the meshed shape relative to the
+    stress-free one, same frame (default zero: the belt bent about its mid-surface). M = B (eps + e0)
+    + D (kappa + k0), N = A (eps + e0) + B (kappa + k0); e0 = -A^-1 B k0 is a belt formed without
+    membrane force (about its neutral surface)."""
 
     def __init__(self, mesh: ShellMesh, material: ShellMaterial | ShellSection, supports: list[Support],
                  tension: float = 0.0, axis=(1.0, 0.0, 0.0), gravity=(0.0, 0.0, -G),
                  comm=MPI.COMM_SELF, width: float | None = None, drill: float = 1e-3,
-                 ties: list[Tie] | None = None, initial_curvature=None):
+                 ties: list[Tie] | None = None, initial_curvature=None, initial_strain=None):
         if comm.size != 1:
             raise NotImplementedError("the shell adapter runs in serial (comm of size 1)")
         self.timings: dict = {}
@@ -196,10 +201,16 @@ class ShellModel:
             + self.c_kd * du * dv * dxD
         self.a_ufl, self.dx_full = a, dxF  # shared with shell_nonlinear (same forms, nonlinear membrane)
         self.a = compat.form(a)
-        self._k0, self._f_k0 = None, None
-        if initial_curvature is not None:  # forming prestress M0 = D k0, N0 = B k0: a load on the linear problem
+        self._k0, self._e0, self._f_k0 = None, None, None
+        if initial_strain is not None and initial_curvature is None:
+            raise ValueError("initial_strain is the membrane part of a forming prestress: give initial_curvature too")
+        if initial_curvature is not None:  # forming prestress M0 = B e0 + D k0, N0 = A e0 + B k0: a load
             self._k0 = self._curvature_field(initial_curvature)
-            self.L_k0 = compat.form(-(q(ev, B, self._k0) + q(kv, D, self._k0)) * dxF)
+            pre = q(ev, B, self._k0) + q(kv, D, self._k0)
+            if initial_strain is not None:
+                self._e0 = self._curvature_field(initial_strain, strain=True)
+                pre = pre + q(ev, A, self._e0) + q(kv, B, self._e0)
+            self.L_k0 = compat.form(-pre * dxF)
         self.L_sw = compat.form(ufl.dot(self.c_mg, v) * dxF)
         self.area = float(fem.assemble_scalar(compat.form(fem.Constant(msh, compat.SCALAR(1.0)) * dxF)))
         self.timings["compile"] = time.perf_counter() - t0
@@ -268,6 +279,32 @@ class ShellModel:
         self._condensed = self._contact_condensed = self._contact_start = None
         self._assemble_and_factorise()
 
+    def buckling_prestress(self, modes: int = 1) -> np.ndarray:
+        """Linear buckling under the membrane prestress: the ``modes`` smallest compressions
+        N [N/m, > 0] along e1 at which K_mat - N K_g turns singular (K_mat: the shell's stiffness
+        without prestress; K_g: the prestress's geometric stiffness per N/m, the form
+        int (grad v e1).(grad u e1) dA of ``a_ufl``), with this model's supports and ties. The
+        generalised eigenproblem K_g phi = mu K_mat phi, largest mu = 1 / N, by scipy's ARPACK
+        (a few thousand dofs: the check of coupler/baselines/wrinkling.py, not a run's tool)."""
+        import scipy.sparse as sp
+        from scipy.sparse.linalg import eigsh
+
+        (u, _), (v, _) = ufl.TrialFunctions(self.V), ufl.TestFunctions(self.V)
+        e1 = self.frame[0]
+        Kg = compat.assemble_matrix(compat.form(ufl.dot(ufl.dot(ufl.grad(v), e1), ufl.dot(ufl.grad(u), e1))
+                                                * self.dx_full))
+        Kg = Kg.PtAP(self.T) if self.T is not None else Kg
+        Kg.zeroRowsColumns(self.bc_dofs, 0.0)
+
+        def csr(M):
+            indptr, indices, data = M.getValuesCSR()
+            return sp.csr_matrix((data, indices, indptr), shape=M.getSize())
+
+        g = csr(Kg)
+        k = csr(self.K) - float(self.c_N0.value) * g  # the prestress's share out of K
+        mu = eigsh(g, k=modes, M=k.tocsc(), which="LA", return_eigenvectors=False)
+        return np.sort(1.0 / mu[mu > 0])
+
     # ------------------------------------------------------------------ setup
     def _node_dofs(self) -> np.ndarray:
         """(N, 6) mixed-space dof of (ux, uy, uz, thx, thy, thz) per input node, -1 if unused."""
@@ -295,15 +332,17 @@ class ShellModel:
             out[n] = (Q, k)
         return out
 
-    def _curvature_field(self, k0):
+    def _curvature_field(self, k0, strain: bool = False):
         """DG0 field of the forming curvature (k11, k22, 2 k12) [1/m], given per INPUT cell in
         the frame of the input cell's right-hand normal (interfaces.input_cell_normals); a
         DOLFINx cell whose Jacobian normal is the opposite gets (-k11, -k22, 2 k12) (e2 and
-        e3 flip with it), so the convention holds whatever order DOLFINx keeps."""
+        e3 flip with it), so the convention holds whatever order DOLFINx keeps. ``strain``: the
+        membrane strain (eps11, eps22, 2 eps12) instead, which becomes (eps11, eps22, -2 eps12)."""
         k0 = np.asarray(k0, dtype=float)
         n_cells = self.mesh.n_cells
+        name = "initial_strain" if strain else "initial_curvature"
         if k0.shape != (n_cells, 3) or not np.all(np.isfinite(k0)):
-            raise ValueError(f"initial_curvature must be finite, shape ({n_cells}, 3) [1/m], got {k0.shape}")
+            raise ValueError(f"{name} must be finite, shape ({n_cells}, 3){'' if strain else ' [1/m]'}, got {k0.shape}")
         g = compat.geometry_dofmap(self.msh)
         inp = np.asarray(self.msh.geometry.input_global_indices, dtype=np.int64)[g]
         cells = self.mesh.blocks[0].cells
@@ -318,7 +357,8 @@ class ShellModel:
         k = fem.Function(W)
         blocks = compat.cell_dofs(W.dofmap)[:, 0]
         vals = k.x.array.reshape(-1, 3)
-        vals[blocks] = k0[which] * np.stack([sign, sign, np.ones_like(sign)], axis=1)
+        flip = [np.ones_like(sign), np.ones_like(sign), sign] if strain else [sign, sign, np.ones_like(sign)]
+        vals[blocks] = k0[which] * np.stack(flip, axis=1)
         k.x.scatter_forward()
         return k
 
@@ -336,13 +376,16 @@ class ShellModel:
             raise ValueError("a Tie names a node that is not in the mesh or belongs to no cell")
         if len(np.unique(pairs)) != pairs.size:
             raise ValueError("Tie: every node may be in at most one tie pair")
-        held = set(self._basis)
+        held, turned = set(self._basis), set()  # translations held; rotations only held
         for s in self.supports:
-            held.update(int(n) for n in s.nodes)
-        dep_is_b = np.array([int(b) not in held for _, b in pairs])
-        for (a, b), ok_b in zip(pairs, dep_is_b):
-            if not ok_b and int(a) in held:
-                raise ValueError(f"Tie pair ({a}, {b}): both nodes carry supports; one node of each pair must be free")
+            (held if s.components or s.direction is not None else turned).update(int(n) for n in s.nodes)
+        # a sliding pair rewrites the dependent node's opening only: its rotations may be held
+        taken = [held | turned if w else held for w in welded]
+        dep_is_b = np.array([int(b) not in t for (_, b), t in zip(pairs, taken)])
+        for (a, b), ok_b, t in zip(pairs, dep_is_b, taken):
+            if not ok_b and int(a) in t:
+                raise ValueError(f"Tie pair ({a}, {b}): both nodes carry supports; one node of each pair must be free "
+                                 "(of a sliding pair: free to translate)")
         dep = np.where(dep_is_b, pairs[:, 1], pairs[:, 0])
         master = np.where(dep_is_b, pairs[:, 0], pairs[:, 1])
         Qs = np.zeros((len(pairs), 3, 3))
@@ -582,7 +625,7 @@ class ShellModel:
         return sol
 
     def forming_load(self) -> np.ndarray:
-        """Load vector (dofs) of the forming prestress: -int (B k0 . eps(v) + D k0 . kappa(v)) dA."""
+        """Load vector (dofs) of the forming prestress: -int ((A e0 + B k0) . eps(v) + (B e0 + D k0) . kappa(v)) dA."""
         if self._f_k0 is None:
             self._f_k0 = compat.assemble_vector(self.L_k0)
         return self._f_k0
@@ -932,7 +975,9 @@ class ShellModel:
         eps, kap = _strains(u, th, *self.frame)[:2]
         N = ufl.dot(self.c_A, eps) + ufl.dot(self.c_B, kap)
         if self._k0 is not None:
-            N = N + ufl.dot(self.c_B, self._k0)  # forming prestress B k0 (zero for B = 0)
+            N = N + ufl.dot(self.c_B, self._k0)  # forming prestress B k0 (zero for B = 0) + A e0
+            if self._e0 is not None:
+                N = N + ufl.dot(self.c_A, self._e0)
         X = ufl.SpatialCoordinate(self.msh)
         w = ufl.TestFunction(W)
         f = ufl.as_vector([N[0], N[1], N[2], X[0], X[1], X[2], 1.0])

@@ -98,3 +98,45 @@ def test_hoop_strain_on_one_bottom_support_matches_the_closed_form():
     base = ring_solution(R, EI, MASS, overlap_model="none", forming=False).force
     ext = ring_solution(R, EI, MASS, overlap_model="none", forming=False, membrane_stiffness=EA).force
     assert 1e-3 < np.abs(ext - base).max() / base.max() < 5e-2
+
+
+def test_transverse_shear_on_one_bottom_support_matches_the_closed_form():
+    # with shear strain Q / S too, the half ring's compatibility condition for the horizontal displacement at the
+    # top gains (1/S) int Q sin f df: the top moment becomes -(w R^2 / 2)(1 - a + b)/(1 + a + b), b = EI / (S R^2)
+    # (Roark's beta); b = 0.05 and 0.5 (the EP800/4 preset's rubber shear: b = 0.02 with D22 = 8.16 N m)
+    w = MASS * G
+    for b in (0.05, 0.5):
+        ea = 12 * EI / 0.0112 ** 2
+        a = EI / (ea * R ** 2)
+        s = ring_solution(R, EI, MASS, overlap_model="none", forming=False, roll_angles=[-math.pi / 2],
+                          restraint_angles=[math.pi / 2, -math.pi / 2], membrane_stiffness=ea,
+                          shear_stiffness=EI / (b * R ** 2))
+        f = np.mod(s.psi - math.pi / 2, 2 * math.pi)
+        f = np.where(f <= math.pi, f, 2 * math.pi - f)
+        ref = w * R ** 2 * (f * np.sin(f) + np.cos(f) - 1 - np.cos(f) / 2 * (1 - a + b) / (1 + a + b))
+        assert np.abs(s.moment_elastic - ref).max() < 1e-6 * w * R ** 2
+
+
+LAYERED = dict(membrane_stiffness=2.006e6, coupling=2854.6, shear_stiffness=2.19e4)  # EP800/4: A22, -B22, S23
+
+
+@pytest.mark.parametrize("model", sorted(CASES))
+def test_layered_statics_and_forming(model):
+    """The coupled section (B, S): statics for every overlap model and load; formed without membrane force
+    (N0 = 0, M0 = D22* / R) the seamless ring needs no contact force, as with B = 0; bent about its mid-surface
+    (N0 = B / R, the default) the seamless ring shrinks off its rolls and hangs on the bottom ones."""
+    kw = {**CASES[model], **LAYERED}
+    d_star = EI - LAYERED["coupling"] ** 2 / LAYERED["membrane_stiffness"]
+    scale = MASS * G * R + EI / R ** 2
+    for forming, weight in ((True, True), (False, True), (True, False)):
+        free = ring_solution(R, EI, MASS, overlap_model=model, forming=forming, weight=weight,
+                             forming_resultants=(0.0, d_star / R), **kw)
+        assert free.vertical_reaction() == pytest.approx(free.weight, abs=1e-9 * scale)
+        assert (free.force >= -1e-9 * scale).all() and np.allclose(free.force[~free.active], 0.0)
+        if model == "none" and not weight:
+            assert np.abs(free.force).max() < 1e-9 * EI / R ** 2
+            assert np.allclose(free.moment, d_star / R, rtol=1e-9)
+    if model == "none":
+        bent = ring_solution(R, EI, MASS, overlap_model=model, **kw)
+        assert np.all(bent.force[2:5] == 0.0) and not bent.active[2:5].any()
+        assert bent.vertical_reaction() == pytest.approx(bent.weight, rel=1e-9)

@@ -19,7 +19,9 @@ The belt (flat width W) is wound counter-clockwise as a spiral of unwrapped angl
 - psi in [th1 + 2 pi, th1 + 2 pi + phi]: the OUTER layer of the overlap at R + t, so its inner
   face touches the inner layer's outer face; its free edge at th1 + phi + 2 pi.
 The overlap is centred at the top: th1 = pi/2 - phi/2. phi is set so that the developed
-mid-surface length of the whole spiral is exactly W; the overlap (arc on the inner layer,
+length of the surface that keeps its length when the flat belt is formed -- the mid-surface of a
+symmetric section, ``neutral_offset`` outside it for a layered one (which bends about its
+neutral surface) -- is exactly W over the whole spiral; the overlap (arc on the inner layer,
 R phi) is therefore a little shorter than W - 2 pi R (the outer layer at R + t and the step use
 t phi + (step arc - R delta) more belt).
 
@@ -153,14 +155,17 @@ def pipe_mesh(diameter: float = 0.25, belt_width: float = 1.0, thickness: float 
               roll_diameter: float = 0.108, hexagon_offset_deg: float = 0.0, h: float = 0.1,
               n_circ: int = 48, layer: float | None = None, h_layer: float | None = None,
               rolls_as_lines: bool = False, overlap_model: str = "overlap",
-              step_length: float | None = None) -> PipeMesh:
+              step_length: float | None = None, neutral_offset: float = 0.0) -> PipeMesh:
     """Mesh the formed pipe belt (sizes in m, ``hexagon_offset_deg`` in degrees).
 
     ``h``: element size along x (``h_layer``, default layer/4, within ``layer`` of each station
     when ``layer`` is given); ``n_circ``: elements round the full circumference (the element arc
     2 pi R / n_circ; the overlap adds its own elements at that size; node columns fall on every
     roll's contact angle and on the overlap's ends). ``overlap_model``: "overlap" (the two edges
-    lie on each other) or "none" (seamless ring, W = 2 pi R)."""
+    lie on each other) or "none" (seamless ring, W = 2 pi R). ``neutral_offset``: how far outside the
+    mid-surface (m, towards the rolls) lies the surface of the belt that keeps its length W when it is
+    formed (0: the mid-surface, a symmetric section; a layered belt formed without membrane force:
+    -(A^-1 B)_22 with +z into the pipe, run.forming_strain)."""
     D, W, t = float(diameter), float(belt_width), float(thickness)
     if not (D > 0 and t > 0 and pitch > 0 and n_spans >= 1 and h > 0 and n_circ >= 6):
         raise ValueError("pipe_mesh: diameter, thickness, pitch, h must be > 0, n_spans >= 1, n_circ >= 6")
@@ -184,8 +189,9 @@ def pipe_mesh(diameter: float = 0.25, belt_width: float = 1.0, thickness: float 
     else:
         sl = 4 * t if step_length is None else float(step_length)
         delta = sl / R
-        L_step = _step_length(R, t, delta)
-        phi = (W - R * (2 * math.pi - delta) - L_step) / (R + t)
+        e = float(neutral_offset)  # the step's offset curve: its length to first order in e (it turns by delta)
+        L_step = _step_length(R + e, t, delta)
+        phi = (W - (R + e) * (2 * math.pi - delta) - L_step) / (R + t + e)
         if phi <= 0:
             raise ValueError(f"pipe_mesh: belt width {W:g} m does not close the pipe: it needs more than "
                              f"{R * (2 * math.pi - delta) + L_step:g} m (2 pi R with R = D/2 + t/2 = {R:g} m, "
@@ -300,14 +306,15 @@ def pipe_mesh(diameter: float = 0.25, belt_width: float = 1.0, thickness: float 
 
 def ring_mesh(diameter: float = 0.25, belt_width: float = 1.0, thickness: float = 0.012,
               length: float = 0.05, n_x: int = 1, n_circ: int = 48, overlap_model: str = "overlap",
-              hexagon_offset_deg: float = 0.0, step_length: float | None = None) -> PipeMesh:
+              hexagon_offset_deg: float = 0.0, step_length: float | None = None,
+              neutral_offset: float = 0.0) -> PipeMesh:
     """The plane-strain slice for the ring's closed form (coupler/scenes/pipe/ring.py): the same
     cross-section extruded over ``length`` (``n_x`` elements), the six rolls as continuous line
     supports along x (gap 0)."""
     return pipe_mesh(diameter, belt_width, thickness, pitch=length, n_spans=1, roll_length=1.0,
                      roll_diameter=0.1, hexagon_offset_deg=hexagon_offset_deg, h=length / n_x,
                      n_circ=n_circ, rolls_as_lines=True, overlap_model=overlap_model,
-                     step_length=step_length)
+                     step_length=step_length, neutral_offset=neutral_offset)
 
 
 def developed_width(pm: PipeMesh) -> float:

@@ -10,12 +10,22 @@ from .geometry import pipe_mesh
 
 
 def mesh_of(case, coarse: bool = False):
-    """The formed tube and its rolls (``coarse``: a mesh for the picture's roll positions only)."""
+    """The formed tube and its rolls (``coarse``: a mesh for the picture's roll positions only); the belt's
+    width W is the developed length of its neutral surface (neutral_offset)."""
     b, p = case["belt"], case["pipe"]
     h = p["pitch"] / 2 if coarse else p["element_size"]
     return pipe_mesh(p["diameter"], b["width"], derived(case).belt_thickness, p["pitch"], p["spans"], p["roll_length"],
                      p["roll_diameter"], p["hexagon_offset_deg"], h, p["n_circ"],
-                     layer=None if coarse else p["station_layer"])
+                     layer=None if coarse else p["station_layer"],
+                     neutral_offset=neutral_offset(derived(case).belt_section))
+
+
+def neutral_offset(section) -> float:
+    """How far outside the mid-surface (m, towards the rolls) the belt's hoop fibres keep their length when
+    the flat belt is formed without membrane force (run.forming_strain): -(A^-1 B)_22, the section's +z (its
+    top, the carrying side) into the pipe. 0 for a symmetric section; +1.42 mm for the EP800/4 preset, whose
+    plies lie below the mid-surface (covers 5 + 2 mm)."""
+    return float(-np.linalg.solve(section.A, section.B)[1, 1])
 
 
 def roll_nodes(pm) -> list:

@@ -58,6 +58,24 @@ radius, for th at ``link_angles`` in the overlap):
   welded ring's forming contact forces are zero only if the prestress were uniform over a
   uniform stiffness, i.e. the seamless ring (or a composite formed as a whole with EI the same
   as the single layer's, which is no belt).
+Layered sections (``coupling``, ``shear_stiffness``, ``forming_resultants``; docs/pipe-conveyor.md,
+"The layered section"). A section unsymmetric through its thickness couples hoop force and bending:
+N = EA eps + B kappa, M = B eps + EI kappa (plane strain, eps11 = kappa11 = 0: EA = A22, EI = D22,
+B = -B22 of a section whose +z points into the pipe, the ring's kappa growing inwards). The unit-load
+integrand takes (eps, kappa) = [[EA, B], [B, EI]]^-1 (N - N_pre, M - M_pre) and, with a transverse
+shear stiffness S, the shear strain Q / S along the normal e_x x t (Timoshenko: u gains the integral
+of Q/S n ds). The forming from flat is an initial strain (eps0, k0), its prestress (N_pre, M_pre) =
+[[EA, B], [B, EI]] (eps0, k0) times the profile:
+- bent about the mid-surface (eps0 = 0, the default): N_pre = B k0, M_pre = EI k0. A free edge must
+  shed both; the hoop force released shortens the circumference by B k0 / EA (1.1 % for EP800/4:
+  B k0 = 21.9 kN/m) -- a welded overlap keeps its length, so the ring shrinks off its rolls;
+- formed without membrane force (eps0 = -B k0 / EA, what nothing pulling the belt round the pipe
+  gives): N_pre = 0, M_pre = (EI - B^2 / EA) k0 = D22* k0. At a fixed hoop force the ring bends
+  with D22* too (kappa = M / D22* - B N / (EA D22*)): to first order in t/R a ring of EI = D22*
+  about its neutral line, B / EA outside the centreline. D22* = D22 - B22^2 / A22 = 4.096 N m for
+  EP800/4 (D22 = 8.158 N m); with the Poisson couplings (N11 = 0 along the pipe instead of
+  eps11 = 0: A22 - A12^2/A11, B22 - A12 B12/A11, D22 - B12^2/A11) D22* = 4.096 N m as well
+  ((D - B A^-1 B)_22; 3e-5 apart).
 The pipe can rotate about its axis on frictionless radial rolls; tangential restraints (at
 ``restraint_angles``, default one at the first roll's contact point) take what turns it (zero
 for a mirror-symmetric load; the step makes the real belt slightly asymmetric).
@@ -140,7 +158,8 @@ def ring_solution(radius: float, bending_stiffness: float, mass_per_area: float 
                   membrane_stiffness: float | None = None, unilateral_links: bool = True,
                   link_angles=None, n_links: int = 61, restraint_angles=None,
                   forming_radius: float | None = None, forming_profile: str = "uniform",
-                  gaps=None, g: float = G,
+                  gaps=None, g: float = G, coupling: float = 0.0, shear_stiffness: float | None = None,
+                  forming_resultants=None,
                   n_moment: int = 721, max_iterations: int = 2000) -> RingSolution:
     """Contact forces of the six rolls on the formed belt's cross-section (see the module doc).
 
@@ -148,13 +167,27 @@ def ring_solution(radius: float, bending_stiffness: float, mass_per_area: float 
     ``mass_per_area`` kg/m^2; ``overlap_angle`` phi, rad (geometry.PipeMesh.overlap_angle; 0 with
     "none"); ``roll_angles`` default the hexagon with a roll at the bottom; ``gaps`` per roll, m
     (default 0); ``link_angles`` default ``n_links`` equally spaced over the overlap, both ends
-    included; ``membrane_stiffness`` EA = A22, N/m (None: inextensible)."""
+    included; ``membrane_stiffness`` EA = A22, N/m (None: inextensible).
+
+    A layered section (see "Layered sections" in the module doc): ``coupling`` B, N (N = EA eps +
+    B kappa, M = B eps + EI kappa, kappa positive where the curvature grows, so B > 0 where the
+    stiff carcass lies outside the mid-surface; needs EA), ``shear_stiffness`` S = S23, N/m (None:
+    no transverse shear strain), ``forming_resultants`` (N0, M0) at the forming curvature 1/R_f
+    (default (B, EI) / R_f: the flat belt bent about its mid-surface, eps = 0)."""
     R, EI = float(radius), float(bending_stiffness)
     if not (R > 0 and EI > 0 and mass_per_area >= 0):
         raise ValueError("ring: radius and bending_stiffness must be > 0, mass_per_area >= 0")
     if overlap_model not in ("none", "sliding", "welded"):
         raise ValueError(f"ring: overlap_model {overlap_model!r}; allowed: 'none', 'sliding', 'welded'")
     EA = None if membrane_stiffness is None else float(membrane_stiffness)
+    Bc = float(coupling)
+    if Bc and EA is None:
+        raise ValueError("ring: a coupling B needs membrane_stiffness (the section's A22)")
+    if EA is not None and not EA * EI > Bc ** 2:
+        raise ValueError("ring: EA EI must exceed B^2 (a positive definite section)")
+    S = None if shear_stiffness is None else float(shear_stiffness)
+    if S is not None and not S > 0:
+        raise ValueError("ring: shear_stiffness must be > 0 (or None: no shear strain)")
     if overlap_model == "welded" and EA is None:
         raise ValueError("ring: the welded overlap needs membrane_stiffness (inextensible welded layers are rigid)")
     phi = 0.0 if overlap_model == "none" else float(overlap_angle)
@@ -169,15 +202,21 @@ def ring_solution(radius: float, bending_stiffness: float, mass_per_area: float 
     psi0 = math.pi / 2 - phi / 2
     sp = _Spiral(R, psi0, phi, float(layer_offset), float(step_angle))
     q = mass_per_area * g if weight else 0.0
-    M0 = EI / (R if forming_radius is None else float(forming_radius)) if forming else 0.0
+    k_f = 1.0 / (R if forming_radius is None else float(forming_radius))
+    N0, M0 = (Bc * k_f, EI * k_f) if forming_resultants is None else (float(v) for v in forming_resultants)
+    if not forming:
+        N0 = M0 = 0.0
     if forming_profile not in ("uniform", "cylinder"):
         raise ValueError(f"ring: forming_profile {forming_profile!r}; allowed: 'uniform', 'cylinder'")
 
-    def M_pre(psi):
+    def profile(psi):
         if forming_profile == "uniform":
-            return np.full(np.shape(psi), M0)
+            return np.ones(np.shape(psi))
         r, dr = sp.r(psi)  # cylinder_forming_curvature's k22 = cos^2(tilt)/R on a tilted cell
-        return M0 * r ** 2 / (r ** 2 + dr ** 2)
+        return r ** 2 / (r ** 2 + dr ** 2)
+
+    def M_pre(psi):
+        return M0 * profile(psi)
 
     # where each roll touches: the outermost layer at its angle
     a = psi0 + np.mod(th - psi0, 2 * math.pi)
@@ -258,6 +297,8 @@ def ring_solution(radius: float, bending_stiffness: float, mass_per_area: float 
                 # the elastic moment is the statics of the real loads minus the prestress (so the
                 # total vanishes at a free edge); seamless: the closure link's couple takes it up
                 M -= M_pre(Q)
+            if N0:  # likewise the hoop force: its prestress N0 is taken off the statics' F . t
+                F -= (N0 * profile(Q))[..., None] * T
             if q:
                 # weight beyond psi: the rest of this segment by a mapped quadrature, then whole segments
                 seg_w = np.sum(ds, axis=1)  # (S,) developed length
@@ -273,16 +314,24 @@ def ring_solution(radius: float, bending_stiffness: float, mass_per_area: float 
                 F[..., 1] += -q * Wt
         return M, F
 
+    nrm = np.stack([-T[..., 1], T[..., 0]], axis=-1)  # e_x x t: the in-plane normal
+    det = EA * EI - Bc ** 2 if EA else EI
+
     def kinematics(M, F, targets):
-        """Displacement (2) and rotation of each target psi relative to the clamp."""
-        kap = M / EI * ds
-        hoop = (np.einsum("sqd,sqd->sq", F, T) / EA)[..., None] * T * ds[..., None] if EA else None
+        """Displacement (2) and rotation of each target psi relative to the clamp: curvature and hoop
+        strain (eps, kappa) = [[EA, B], [B, EI]]^-1 (N, M), shear strain Q / S."""
+        N = np.einsum("sqd,sqd->sq", F, T)
+        kap = (EA * M - Bc * N) / det * ds if EA else M / EI * ds
+        hoop = ((EI * N - Bc * M) / det)[..., None] * T * ds[..., None] if EA else None
+        if S is not None:
+            shear = (np.einsum("sqd,sqd->sq", F, nrm) / S)[..., None] * nrm * ds[..., None]
+            hoop = shear if hoop is None else hoop + shear
         cum = lambda v: np.concatenate([[0.0 * v[0].sum(axis=0)], np.cumsum(v.sum(axis=1), axis=0)])
         Phi = cum(kap)
         Yk = cum(kap * X[..., 0])
         Zk = cum(kap * X[..., 1])
-        Hy = cum(hoop[..., 0]) if EA else np.zeros(len(brk))
-        Hz = cum(hoop[..., 1]) if EA else np.zeros(len(brk))
+        Hy = cum(hoop[..., 0]) if hoop is not None else np.zeros(len(brk))
+        Hz = cum(hoop[..., 1]) if hoop is not None else np.zeros(len(brk))
         i = t_idx
         uy = -t_x[:, 1] * Phi[i] + Zk[i] + Hy[i]
         uz = t_x[:, 0] * Phi[i] - Yk[i] + Hz[i]
@@ -354,6 +403,7 @@ def ring_solution(radius: float, bending_stiffness: float, mass_per_area: float 
     uni = roll_rows if (welded or not unilateral_links) else np.concatenate([roll_rows, link_rows])
     active = np.ones(n_f, dtype=bool)
     tol_f = 1e-10 * (M0 / R + q * R * 2 * math.pi) + 1e-300  # round-off of a force, N/m
+    at_once, last = 20, None
     for it in range(1, max_iterations + 1):
         # an inactive force is zero: replace its row by x_j = 0
         Aa, ba = A.copy(), b.copy()
@@ -364,6 +414,9 @@ def ring_solution(radius: float, bending_stiffness: float, mass_per_area: float 
         try:
             z = np.linalg.solve(Aa, ba)
         except np.linalg.LinAlgError:
+            if it <= at_once and last is not None:  # flipping all at once released too much: one at a time
+                at_once, active = 0, last
+                continue
             raise ValueError(f"ring: the supports that touch ({np.flatnonzero(active[:K]).tolist()}) "
                              "cannot hold the ring (a mechanism)") from None
         resid = A @ z - b  # on an inactive row: the separation (>= 0 allowed)
@@ -374,7 +427,8 @@ def ring_solution(radius: float, bending_stiffness: float, mass_per_area: float 
         bad = np.flatnonzero(pull | pen)
         if len(bad) == 0:
             break
-        if it <= 20:  # all at once first (usually settles in a few steps), then one at a time
+        last = active.copy()
+        if it <= at_once:  # all at once first (usually settles in a few steps), then one at a time
             active[uni[bad]] = ~active[uni[bad]]
         else:
             active[uni[bad[0]]] = not active[uni[bad[0]]]

@@ -58,9 +58,11 @@ def supports(case, pm) -> list:
         hold = twist_hold(pm)
         sup += [Support(np.setdiff1d(axial, [hold]), (0,)), Support([hold], (0, 1))]
     # The end stations are mirror planes of the endless chain: no rotation about y or z (rotations may
-    # join a unilateral support; the inner overlap layer's nodes stay free, their partners carry the rolls).
+    # join a unilateral support). Both layers of a sliding overlap (a sliding tie's node may hold its rotations:
+    # left free, the inner layer would bend along x at the mirror plane); a welded inner layer follows its partner.
+    inner = pm.overlap_pairs[:, 0] if case["pipe"]["overlap_model"] == "welded" else []
     for i in (0, pm.n_spans):
-        sup.append(Support(np.setdiff1d(pm.station_nodes(i), pm.overlap_pairs[:, 0]), (), rotations=(1, 2)))
+        sup.append(Support(np.setdiff1d(pm.station_nodes(i), inner), (), rotations=(1, 2)))
     return sup
 
 
@@ -75,6 +77,17 @@ def forming_curvature(pm) -> np.ndarray:
     return k0
 
 
+def forming_strain(section, k0) -> np.ndarray:
+    """The membrane strain of the formed mesh relative to the flat belt, per cell (``initial_strain``, the
+    frame of ``k0``): a belt formed without membrane force, e0 = -A^-1 B k0 (nothing pulls it round the pipe:
+    its edges are free), so the forming prestress is N = A e0 + B k0 = 0, M = B e0 + D k0 = (D - B A^-1 B) k0.
+    Zero for a symmetric section. With e0 = 0 (the curvature alone) a layered belt would be bent about its
+    mid-surface, the membrane force B k0 its prestress (21.9 kN/m round the EP800/4 pipe), released by the
+    solve: the belt's circumference shrinks 1.1 % and a welded pipe lifts off its upper rolls
+    (docs/pipe-conveyor.md)."""
+    return -np.linalg.solve(section.A, section.B @ np.asarray(k0, float).T).T
+
+
 def ties(case, pm) -> list:
     if len(pm.overlap_pairs) == 0:
         return []
@@ -85,9 +98,10 @@ def build_model(case):
     """(PipeMesh, ShellModel) of the periodic tube: the FE side alone (the empty belt, calibration)."""
     b = case["belt"]
     pm = mesh_of(case)
-    model = registry.make_structure("dolfinx_shell", pm.mesh, derived(case).belt_section, supports(case, pm),
+    sec, k0 = derived(case).belt_section, forming_curvature(pm)
+    model = registry.make_structure("dolfinx_shell", pm.mesh, sec, supports(case, pm),
                                     tension=b["tension"], axis=(1, 0, 0), width=b["width"], ties=ties(case, pm),
-                                    initial_curvature=forming_curvature(pm))
+                                    initial_curvature=k0, initial_strain=forming_strain(sec, k0))
     return pm, model
 
 

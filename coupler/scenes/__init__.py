@@ -3,9 +3,10 @@
 Each scene module defines ``PLUGIN = Scene(...)``: its own case sections (schema), its
 consistency checks, and ``run`` (build the coupled problem, hand it to the one loop in
 ``coupler/coupling/fixed_point.py``, write its report), and every fact of its kind the rest
-of the coupler asks for (the pre-flight's bed pressure and sizes, its seed, its picture).
+of the coupler asks for (the pre-flight's bed pressure and sizes, its seed, its picture, its
+report's tables, charts and figures, what its independent beds combine, its study's outputs).
 Adding a scene is one module and one line in ``_MODULES``; nothing outside this folder
-branches on a kind (tests/test_structure.py).
+branches on a kind or names a scene's outputs (tests/test_structure.py).
 """
 from __future__ import annotations
 

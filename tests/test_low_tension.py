@@ -159,3 +159,30 @@ def test_low_tension_is_detected_and_located(seed_belt):
     assert ok["verdict"] == "tension" and ok["along_belt"]["N_per_m"] > 0.2 * ok["prestress_N_per_m"]
     # across the belt the wing rolls push the wings inward at the stations, at any tension
     assert ok["across_belt"]["N_per_m"] < 0 and ok["across_belt"]["station_distance_m"] < belt["idler_layer"]
+
+
+def test_the_nonlinear_shell_judges_compression_by_wrinkling(seed_belt):
+    """With the nonlinear shell the compression is the belt's to carry until a compressed patch
+    buckles as a plate (coupler/baselines/wrinkling.py): at 3 kN, where the linear rule refuses,
+    the seed's ST2500 belt keeps a margin > 1 over the roll-gap junction (reported with its
+    force); the same state on a belt 100 x softer in bending and shear wrinkles, and the error
+    names the patch, its critical force and what to change."""
+    case, bm, model, F = seed_belt
+    belt = dict(case["belt"], tension=3e3, shell_model="nonlinear")
+    model.update_tension(3e3)
+    mf = model.membrane_forces(model.solve(F, self_weight=True))
+    state = membrane_check.check(mf, belt, model.section)
+    w = state["wrinkling"]
+    assert state["verdict"] == "strongly compressive" and 1 < w["min_margin"] < 100
+    j = w["junction"]
+    assert j["region"] == "roll gap" and j["N_per_m"] == state["along_belt"]["N_per_m"] and j["margin"] >= w["min_margin"]
+    p = w["patches"][0]
+    # the margin is the critical force of the patch over the compression of its level
+    assert p["margin"] == pytest.approx(p["critical_N_per_m"] / p["level_N_per_m"], rel=1e-12)
+    assert p["N_per_m"] <= p["level_N_per_m"] < 0 and p["length_m"] > 0 and p["width_m"] > 0
+    soft = dataclasses.replace(model.section, D=model.section.D / 100, S=model.section.S / 100)
+    with pytest.raises(StabilityError, match=r"the belt wrinkles: .* N/m at the .*margin 0\.\d\d.*raise belt\.tension"):
+        membrane_check.check(mf, belt, soft)
+    # the linear shell's rule still refuses the same state
+    with pytest.raises(StabilityError, match="belt.shell_model = 'nonlinear'"):
+        membrane_check.check(mf, dict(belt, shell_model="linear"), model.section)

@@ -206,7 +206,7 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False, resume: dict 
                 f"the belt sags {100 * sag / a:.1f} % of the pitch, beyond the nonlinear shell's tested range of "
                 f"{100 * NONLINEAR_SAG_RATIO:.0f} % (tests/test_shell_nonlinear.py): raise belt.tension (now "
                 f"{b['tension']:g} N) or shorten belt.pitch")
-        membrane_check.check(model.membrane_forces(sol), b)  # strong compression along the belt stops the run
+        membrane_check.check(model.membrane_forces(sol), b, model.section)  # stops at strong compression (linear) or wrinkling
 
     problem = ShellWallProblem(case, mesh, scene, timers, offset=derived(case).belt_thickness / 2, observe=observe, guard=guard)
     with timers.phase("io"):
@@ -337,7 +337,7 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False, resume: dict 
     for n in res.notes:
         summary.setdefault("notes", []).append(n)
         prog.say("NOTE: " + n)
-    membrane = membrane_check.assess(model.membrane_forces(res.solution), b)
+    membrane = membrane_check.assess(model.membrane_forces(res.solution), b, model.section)
     if membrane["verdict"] != "tension":
         warnings.append(membrane_check.describe(membrane, b["tension"], b["shell_model"]))
         prog.say("WARNING: " + warnings[-1])

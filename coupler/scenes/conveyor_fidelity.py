@@ -32,7 +32,7 @@ from meshes.facets import facets_from_mesh
 from .. import transfer
 from ..baselines import shell_validity, trough_beam
 from ..case.data import derived
-from ..preflight import swap_limits
+from ..preflight import membrane_check, swap_limits
 from ..case.schema import AUTO
 from ..case.sections import COUPLING, DEM
 from ..errors import CaseError
@@ -149,11 +149,18 @@ def analytic_load(mesh, case) -> np.ndarray:
     return transfer.nodal_forces(mesh, fac, f, method="consistent")
 
 
-def predicted_fe_sag(case, build_model) -> float:
-    """Mid-span sag of the FE belt under its weight and the analytic load, m."""
+def predicted_fe_state(case, build_model) -> tuple[float, dict]:
+    """(mid-span sag [m], membrane state of coupler/preflight/membrane_check.assess) of the FE belt
+    under its weight and the analytic load."""
     bm, model = build_model(case)
     sol = model.solve(analytic_load(bm.mesh, case), self_weight=True)
-    return mid_sag(bm.mesh, sol.u, case["belt"]["pitch"])
+    state = membrane_check.assess(model.membrane_forces(sol), case["belt"])
+    return mid_sag(bm.mesh, sol.u, case["belt"]["pitch"]), state
+
+
+def predicted_fe_sag(case, build_model) -> float:
+    """Mid-span sag of the FE belt under its weight and the analytic load, m."""
+    return predicted_fe_state(case, build_model)[0]
 
 
 def choose(path, case, ch, build_model) -> None:
@@ -188,7 +195,7 @@ def choose(path, case, ch, build_model) -> None:
            f"the bending length sqrt(D11/N0) = {lam:.3f} m, the boundary layer where the belt bends over a roll "
            "(resolved by 4 elements)")
 
-    sag = predicted_fe_sag(case, build_model)  # the linear FE's: it sags more than the nonlinear one
+    sag, membrane = predicted_fe_state(case, build_model)  # the linear FE's: it sags more than the nonlinear one
     limit = shell_validity.sag_ratio_limit(0.01, "idler")
     far = shell_validity.NONLINEAR_SAG_RATIO
     ratio = sag / b["pitch"]
@@ -199,8 +206,17 @@ def choose(path, case, ch, build_model) -> None:
                         f"a predicted sag of {1e3 * sag:.1f} mm = {100 * ratio:.1f} % of the pitch (the FE "
                         "belt under the bulk's weight at rest); raise belt.tension or shorten belt.pitch")
     beyond = ratio * RUN_OVER_PREDICTED_SAG > limit
-    shell = ch.set("belt.shell_model", "nonlinear" if beyond else "linear",
-                   (f"the run may pass the linear shell's range ({100 * limit:.1f} % of the pitch): the coupled runs "
+    # the linear shell's rule refuses a compression beyond N0; the bulk's real load compresses the roll gap
+    # more than this uniform one (onset at 8.9 against 7.9 kN on the seed's scene,
+    # docs/stability/low_tension.md): half of it already chooses the nonlinear shell
+    compressed = membrane["along_belt"]["N_per_m"] < -0.5 * membrane_check.ERROR_FRACTION * membrane["prestress_N_per_m"]
+    low = membrane["along_belt"]
+    shell = ch.set("belt.shell_model", "nonlinear" if beyond or compressed else "linear",
+                   (f"the membrane force along the belt turns compressive beyond the pre-tension's "
+                    f"({low['N_per_m']:.0f} N/m at the {low['where']} against {membrane['prestress_N_per_m']:.0f} N/m, "
+                    "predicted), past the linear shell's linearisation; the nonlinear shell computes that state and "
+                    "judges it by the belt's wrinkling (coupler/baselines/wrinkling.py)" if compressed and not beyond
+                    else f"the run may pass the linear shell's range ({100 * limit:.1f} % of the pitch): the coupled runs "
                     f"of the scene corpus sagged up to {RUN_OVER_PREDICTED_SAG:g} x the at-rest prediction, "
                     f"{100 * RUN_OVER_PREDICTED_SAG * ratio:.1f} % here; the nonlinear shell (large rotations, the "
                     f"end stations free along the belt) follows the exact string to {100 * far:.0f} %; "

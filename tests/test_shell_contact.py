@@ -504,6 +504,42 @@ def test_forming_curvature_unrolls_an_open_arc(flip):
         assert np.abs(st.strains[..., 4] + np.sign(k0[0, 1]) / R).max() < DISC / R
 
 
+@pytest.mark.parametrize("flip", [False, True])
+def test_forming_strain_is_the_membrane_part_of_an_unsymmetric_forming(flip):
+    """An unsymmetric two-layer section (E 1e8 | 1e7 Pa, nu 0.3, 2 + 2 mm) on the open arc: free, it sheds
+    its whole prestress (N = M = 0), so its strain is -(e0, k0): the curvature alone (e0 = 0, the belt bent
+    about its mid-surface) unrolls it as the symmetric arc; with e0 = -A^-1 B k0 (formed without membrane
+    force, the pipe's) its mid-surface also stretches back by -e0_22 to the flat length, u(S) + (-e0_22)
+    (x(S) - x(0)), 5.8e-3 of the end displacement. Measured 4.7e-4 .. 4.8e-4 off (48 cells; the symmetric
+    arc's 2.3e-4); the membrane force it keeps is the discretisation's, < 1e-3 of B k0."""
+    from adapters.interfaces import ShellSection
+    from coupler.case.belt_section import laminate, plane_stress_Q
+
+    A, B, D = laminate([(-0.002, 0.0, plane_stress_Q(1e8, 1e8, 1e8 / 2.6, 0.3)),
+                        (0.0, 0.002, plane_stress_Q(1e7, 1e7, 1e7 / 2.6, 0.3))])
+    sec = ShellSection(A, B, D, KAPPA_SHEAR * 1e7 / 2.6 * 0.004 * np.eye(2), 0.004, 1.0)
+    m = cylinder(ARC, 48, flip=flip)
+    k0 = cylinder_forming_curvature(m, (0, 0, 0), (0, 1, 0), R)
+    e0 = -np.linalg.solve(A, B @ k0.T).T
+    root = np.flatnonzero(np.abs(m.nodes[:, 0]) < 1e-12)
+    end = np.flatnonzero(np.isclose(np.arctan2(m.nodes[:, 0], m.nodes[:, 2]), ARC))
+    chord = np.array([R * np.sin(ARC), 0.0, R * np.cos(ARC) - R])
+    for strain in (None, e0):
+        model = ShellModel(m, sec, [Support(root, (0, 1, 2), rotations=(0, 1, 2))], axis=(0, 1, 0),
+                           initial_curvature=k0, initial_strain=strain)
+        sol = model.solve()
+        ref = unrolled_end(R * ARC) + (0.0 if strain is None else -e0[0, 1] * chord)
+        err = np.abs(sol.u[end][:, [0, 2]] - ref[[0, 2]]).max() / np.linalg.norm(ref)
+        print("initial strain" if strain is not None else "curvature alone", err)
+        assert err < DISC
+        if strain is not None:  # the stretch back is 5.8e-3 of the end displacement: seen, not within the error
+            off = np.abs(sol.u[end][:, [0, 2]] - unrolled_end(R * ARC)[[0, 2]]).max() / np.linalg.norm(ref)
+            assert off > 4 * DISC
+        assert np.abs(model.membrane_forces(sol).N).max() < 1e-3 * np.abs(B @ k0[0]).max()
+    with pytest.raises(ValueError, match="initial_curvature"):
+        ShellModel(m, sec, [Support(root, (0, 1, 2), rotations=(0, 1, 2))], initial_strain=e0)
+
+
 def test_forming_curvature_on_a_closed_ring_is_self_equilibrated():
     m = cylinder(2 * np.pi, 48, periodic=True)
     k0 = cylinder_forming_curvature(m, (0, 0, 0), (0, 1, 0), R)

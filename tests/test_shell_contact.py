@@ -445,6 +445,21 @@ def test_welded_offset_layers_bend_as_one_section_of_both(offset_layers, layer):
     assert np.allclose(sol.u[tipn, 0], -u_x, rtol=DISC) and np.allclose(sol.u[tipn + n, 0], u_x, rtol=DISC)
 
 
+def test_a_sliding_pairs_nodes_may_hold_their_rotations(layers):
+    """A sliding tie rewrites its dependent node's opening only, so both nodes of a pair may hold rotations
+    (the pipe's mirror stations hold both layers of a sliding overlap); a welded pair's may not. The strip
+    bends about y alone (nu = 0), so holding the rotations about x and z changes nothing (to round-off)."""
+    s, mesh, n = layers
+    pairs = _pairs(s, n, root=False)
+    turn = Support(pairs.ravel(), (), rotations=(0, 2))
+    f = _tip(s, n, (0, 0, -10.0), 1)
+    u = [ShellModel(mesh, MAT, _two_clamped(s, n) + extra, ties=[Tie(pairs, (0, 0, 1), unilateral=False)]).solve(f).u
+         for extra in ([], [turn])]
+    assert np.abs(u[1] - u[0]).max() < ROUND * np.abs(u[0]).max()
+    with pytest.raises(ValueError, match="both nodes carry supports"):
+        ShellModel(mesh, MAT, _two_clamped(s, n) + [turn], ties=[Tie(pairs, (0, 0, 1), model="welded")])
+
+
 def test_tie_input_errors(layers):
     s, mesh, n = layers
     with pytest.raises(ValueError, match="model"):

@@ -64,6 +64,13 @@ def test_circumference_is_the_belt_width():
     # the mesh's quadratic arcs approximate the exact spiral to O(h^4): error / 16 per halving
     err = [abs(developed_width(pipe_mesh(n_circ=n, n_spans=1, h=0.5)) - 1.0) for n in (48, 96)]
     assert err[0] < 1e-5 and err[1] < err[0] / 12
+    # a layered belt: W on its neutral surface e outside the mid-surface; a curve offset by e is e x (the angle
+    # it turns) longer, the spiral turns by 2 pi + phi: the mid-surface is e (2 pi + phi) shorter
+    e = 1.424e-3  # m, the EP800/4 preset's
+    for n in (48, 96):
+        pm = pipe_mesh(n_circ=n, n_spans=1, h=0.5, thickness=0.0112, neutral_offset=e)
+        short = e * (2 * math.pi + pm.overlap_angle)
+        assert abs(developed_width(pm) - (1.0 - short)) < 1e-5 and short > 100 * 1e-5
     ring = ring_mesh(overlap_model="none", n_circ=48)
     assert developed_width(ring) == pytest.approx(2 * math.pi * ring.radius, rel=1e-5)
     assert ring.belt_width == pytest.approx(2 * math.pi * ring.radius)

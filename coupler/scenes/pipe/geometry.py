@@ -189,8 +189,8 @@ def pipe_mesh(diameter: float = 0.25, belt_width: float = 1.0, thickness: float 
     else:
         sl = 4 * t if step_length is None else float(step_length)
         delta = sl / R
-        e = float(neutral_offset)  # the step's offset curve: its length to first order in e (it turns by delta)
-        L_step = _step_length(R + e, t, delta)
+        e = float(neutral_offset)  # a curve offset by e is e x (the angle it turns) longer: the step turns by delta
+        L_step = _step_length(R, t, delta) + e * delta
         phi = (W - (R + e) * (2 * math.pi - delta) - L_step) / (R + t + e)
         if phi <= 0:
             raise ValueError(f"pipe_mesh: belt width {W:g} m does not close the pipe: it needs more than "

@@ -520,6 +520,11 @@ class DemEngine(Protocol):
 
     def particles(self, label: str = "snapshot") -> Particles: ...
 
+    def pour_more(self, count: int, seconds: float, label: str = "top up") -> int:
+        """Pour ``count`` more particles into the scene's fill region, over a bed already there,
+        and run ``seconds``; returns how many were inserted (a scene topping its load up)."""
+        ...
+
     def checkpoint(self, name: str) -> DemCheckpoint:
         """Write a restart file named after ``name`` now (coupler/run/checkpoint.py, at the top of
         every coupling iteration of a resumable scene)."""

@@ -72,6 +72,7 @@ class LiggghtsDEM:
         self._ke = None  # (time, kinetic energy) thermo samples while a window runs
         self._temporary_walls = bool(scene.temporary_walls)  # still standing
         self._passes_left = max(0, scene.fill_passes - 1) if scene.fill_region is not None else 0  # further pours
+        self._more = 0  # top-ups of a bed on the belt (pour_more), each with fixes of its own
         self.proc = LiggghtsProcess(self.workdir, executable, ranks, on_line=self._on_line,
                                     launcher=launcher, launcher_args=tuple(launcher_args),
                                     **({} if silence_timeout is None else {"silence_timeout": silence_timeout}))
@@ -199,6 +200,20 @@ class LiggghtsDEM:
                                            inside + sc.fill_count - self.inserted))
         self._passes_left = 0  # top-ups belong to the pour: none after the first advance
         return seconds
+
+    def pour_more(self, count: int, seconds: float, label: str = "top up") -> int:
+        """Pour ``count`` more particles into the scene's fill region (above a bed already there:
+        only free space is filled) and run ``seconds`` for them to land; returns those inserted."""
+        sc = self.scene
+        if sc.fill_region is None or count <= 0:
+            return 0
+        self._more += 1
+        inside = int(S.in_fill_region(sc, self.particles(f"{label}_count".replace(" ", "_")).position).sum())
+        before = self.inserted
+        n = self._steps(seconds)
+        self._block(label.replace(" ", "_"), S.pour_more(sc, self._more, inside + int(count)) + S.run(n, max(1, n // 10)),
+                    label, n)
+        return self.inserted - before
 
     def set_wall(self, facets, surface_velocity=None, relax: float = 0.0, label="swap",
                  drop_temporary_walls: bool = False):

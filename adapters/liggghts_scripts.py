@@ -180,6 +180,28 @@ def top_up(scene: DemScene, n_pass: int, target: int) -> list[str]:
     return ["unfix ins", _insert(scene, "ins", seed, f"particles_in_region {int(target)}")]
 
 
+def pour_more(scene: DemScene, k: int, target: int) -> list[str]:
+    """Top-up ``k`` (1, 2, ...) of a bed already on the belt: the fill region filled to ``target``
+    particle centres (free space only: overlapcheck), with a region, templates, distribution and
+    insertion of its own (ids suffixed ``_more{k}``): a bed read from a restart has none of the
+    pour's fixes. Seeds: primes > 10000, none equal to another of this insertion's (3.8 aborts)."""
+    m = scene.material
+    sizes = m.sizes()
+    templates, dist = insertion_seeds(scene.seed + 7919 * k, len(sizes))
+    seed = _primes_after(max(templates + [dist]) + 7919 * k, 1)[0]
+    tag = f"_more{k}"
+    region = fill_region(scene).replace("region fill ", f"region fill{tag} ", 1)
+    lines = [region]
+    lines += [f"fix pts{i}{tag} all particletemplate/sphere {templates[i]} atom_type 1 density constant "
+              f"{m.density:.9g} radius constant {rad:.9g}" for i, (rad, _) in enumerate(sizes)]
+    mix = " ".join(f"pts{i}{tag} {f:.9g}" for i, (_, f) in enumerate(sizes))
+    lines.append(f"fix pdd{tag} all particledistribution/discrete {dist} {len(sizes)} {mix}")
+    lines.append(f"fix ins{tag} all insert/pack seed {seed} distributiontemplate pdd{tag} insert_every once "
+                 f"overlapcheck yes all_in {'no' if any(scene.periodic) else 'yes'} "
+                 f"particles_in_region {int(target)} region fill{tag}")
+    return lines
+
+
 def in_fill_region(scene: DemScene, points) -> np.ndarray:
     """Which points (particle centres) lie inside the fill region: what LIGGGHTS counts for its target."""
     p, r = np.asarray(points, dtype=float).reshape(-1, 3), scene.fill_region

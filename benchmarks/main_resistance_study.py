@@ -39,7 +39,7 @@ sys.path.insert(0, str(ROOT))
 from adapters.interfaces import G  # noqa: E402
 from coupler.baselines import cema  # noqa: E402
 from coupler.case.case import load_case  # noqa: E402
-from coupler.preflight import membrane_check  # noqa: E402
+from coupler.scenes import conveyor_membrane as membrane_check  # noqa: E402
 from coupler.scenes import conveyor, conveyor_energy  # noqa: E402
 
 TENSIONS = (5e3, 7.5e3, 10e3, 15e3, 20e3, 25e3)  # N: the seed rig's 5-25 kN

@@ -13,6 +13,12 @@ to a wall that was valid when undeformed:
   (1 for an equilateral triangle, 0 for a degenerate one) or whose shortest edge fell below
   ``MIN_KEEP`` of its undeformed value. The belt strains by well under 1 %: a facet that lost
   half its quality has been folded, not stretched.
+- **below the particle scale** (with ``radius``): a facet whose undeformed longest edge is shorter
+  than the particle radius (the slivers of a roll gap, at the end of a roll's line support) is
+  a detail no particle resolves: its folds are the shell's local answer at a support's end (a
+  singular point of a line support), not a broken wall. It is judged by what the engine itself
+  cannot take only: a facet turned past ``MAX_TURN_SMALL`` (facing away) or degenerate (shape
+  quality below ``MIN_QUALITY_SMALL``, an edge below ``MIN_EDGE``: 3.8 aborted on one 14 um long).
 - **outside the box**: any vertex (the reader would drop the facet and shift later ids).
 - **seam open**: on a periodic axis, the wall's vertices at the lower end of the period and
   those at its upper end must be the same points but for the period: a step along the
@@ -37,6 +43,9 @@ from .facets import FacetMesh
 
 MAX_TURN = math.radians(60.0)  # rad; the linear shell's slopes stay below ~0.13 rad
 MIN_KEEP = 0.5  # fraction of the undeformed quality / shortest edge a facet keeps at least
+MAX_TURN_SMALL = math.radians(90.0)  # rad; a facet below the particle scale: facing away from its side
+MIN_QUALITY_SMALL = 0.01  # shape quality a facet below the particle scale keeps at least (degenerate below)
+MIN_EDGE = 1e-4  # m; the shortest edge any facet keeps (7 x the 14 um that made 3.8 abort)
 SEAM_TOL = 0.05  # particle radii: a step at the periodic seam below a contact's overlap (~1-4 % r)
 
 
@@ -73,22 +82,28 @@ def check_wall(wall: FacetMesh, reference: FacetMesh, box=None, periodic=(False,
 
     q, q0 = quality(v), quality(v0)
     e, e0 = _shortest_edge(v), _shortest_edge(v0)
+    small = (np.max(np.linalg.norm(v0 - np.roll(v0, 1, axis=1), axis=2), axis=1) < radius if radius
+             else np.zeros(len(v), bool))
     with np.errstate(invalid="ignore", divide="ignore"):
         keep = np.minimum(q / q0, e / e0)
-    bad = keep < MIN_KEEP
+    bad = np.where(small, (q < MIN_QUALITY_SMALL) | (e < MIN_EDGE), (keep < MIN_KEEP) | (e < MIN_EDGE))
     if bad.any():
-        i = int(np.argmin(keep))
+        i = int(np.flatnonzero(bad)[np.argmin(keep[bad])])
+        rule = (f"where a facet below the particle scale keeps a quality of {MIN_QUALITY_SMALL:g} and edges of "
+                f"{1e3 * MIN_EDGE:g} mm" if small[i] else f"where at least {100 * MIN_KEEP:.0f} % is allowed")
         return problem("collapsed", i, f"its shortest edge is {1e3 * e[i]:.3g} mm (undeformed {1e3 * e0[i]:.3g} mm) "
                        f"and its shape quality {q[i]:.3g} (undeformed {q0[i]:.3g}): it kept {100 * keep[i]:.0f} % "
-                       f"where at least {100 * MIN_KEEP:.0f} % is allowed; {int(bad.sum())} such facet(s)")
+                       f"{rule}; {int(bad.sum())} such facet(s)")
     n, n0 = wall.normals(), reference.normals()
     cos = np.einsum("ij,ij->i", np.nan_to_num(n), np.nan_to_num(n0))
-    turned = cos < math.cos(MAX_TURN)
+    turned = cos < np.where(small, math.cos(MAX_TURN_SMALL), math.cos(MAX_TURN))
     if turned.any():
-        i = int(np.argmin(cos))
+        i = int(np.flatnonzero(turned)[np.argmin(cos[turned])])
         ang = math.degrees(math.acos(float(np.clip(cos[i], -1.0, 1.0))))
+        limit = MAX_TURN_SMALL if small[i] else MAX_TURN
         return problem("inverted", i, f"its normal turned by {ang:.0f} deg from the undeformed wall's (at most "
-                       f"{math.degrees(MAX_TURN):.0f} deg); {int(turned.sum())} such facet(s)")
+                       f"{math.degrees(limit):.0f} deg{' for a facet below the particle scale' if small[i] else ''}); "
+                       f"{int(turned.sum())} such facet(s)")
     if box is not None:
         box = np.asarray(box, dtype=float).reshape(3, 2)
         out = np.any((v < box[:, 0]) | (v > box[:, 1]), axis=(1, 2))

@@ -79,3 +79,29 @@ def test_a_seed_equal_to_a_template_seed_gets_past_set_up(tmp_path, seed):
         assert dem.atoms > 50  # the pour ran: set-up passed
     finally:
         dem.close()
+
+
+def test_pour_more_tops_a_bed_up_also_after_a_restart(tmp_path):
+    """A bed poured to a count, topped up by pour_more over itself (free space of the fill region
+    only): exactly the count asked for joins; and again on a bed read back from a restart, which
+    has none of the pour's fixes (pour_more brings its own region, templates and insertion)."""
+    import dataclasses
+
+    sc = dataclasses.replace(scene(), fill_fraction=None, fill_count=150)
+    fac = facets_from_mesh(plate_mesh(0.2, 0.1, 0.025, "quad9"), "coarse")
+    dem = LiggghtsDEM(tmp_path / "a", sc)
+    try:
+        dem.start(fac)
+        dem.advance(0.15, "settle")
+        assert dem.atoms == dem.inserted == 150
+        assert dem.pour_more(60, 0.1) == 60 and dem.atoms == 210
+        cp = dem.checkpoint("topped")
+    finally:
+        dem.close()
+    again = LiggghtsDEM(tmp_path / "b", sc)
+    try:
+        again.resume(cp, fac)
+        assert again.pour_more(40, 0.1) == 40 and again.atoms == 250
+        assert again.pour_more(0, 0.1) == 0  # nothing asked: nothing run
+    finally:
+        again.close()

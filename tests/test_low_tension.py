@@ -1,5 +1,5 @@
 """Membrane stress recovery of the shell (ShellModel.membrane_forces) and the low-tension
-check of the conveyor scene (coupler/preflight/membrane_check.py).
+check of the conveyor scene (coupler/scenes/conveyor_membrane.py).
 
 Closed forms: a flat strip L x b pulled by a dead end traction T has N11 = T/b, N22 = N12 = 0
 everywhere - with a coupling B != 0 too (a simply supported strip under a mid-surface load
@@ -25,7 +25,7 @@ import numpy as np
 import pytest
 
 from adapters.dolfinx_shell import ShellMaterial, ShellModel, Support
-from coupler.preflight import membrane_check
+from coupler.scenes import conveyor_membrane as membrane_check
 from coupler.case.case import load_case
 from coupler.errors import StabilityError
 from coupler.scenes import conveyor

@@ -99,12 +99,13 @@ def test_particles_a_radius_beyond_the_edges_are_counted_as_spilled():
                     [1.0, 0.1, -0.02]])          # behind the wall, inside its extent
     n = len(pos)
     res = lost.count(Particles(np.arange(n), pos, np.zeros((n, 3)), np.full(n, r)), Strip(), 8, r)
-    assert res["outside_width"] == 2 and res["spill_fraction"] == 2 / 8
+    assert res["outside_width"] == 2 and res["spill_fraction"] == 2 / 8 and res["running_spill_fraction"] == 2 / 8
     # the spilled ones are not behind the wall; 3 of the 8 have left the domain
     assert res["behind_wall"] == 1 and res["left_domain"] == 3 and res["lost_fraction"] == 4 / 8
     # 10 poured, 8 on the wall when the loop began: 2 went over the edges before it
     res = lost.count(Particles(np.arange(n), pos, np.zeros((n, 3)), np.full(n, r)), Strip(), 8, r, inserted=10)
     assert res["spilled_at_start"] == 2 and res["spill_fraction"] == (2 + 2) / 10
+    assert res["running_spill_fraction"] == 2 / 8  # the running belt's: of the 8 it carried at the start
 
 
 class SpillingDem(ShapeDependentDem):
@@ -140,7 +141,7 @@ def test_spill_at_the_limit_runs_on_and_is_in_the_history():
     res, _ = run_loop(SpillingDem(1), K, max_iterations=2, lost_reference=100, spill_fraction_limit=0.01,
                       lost_fraction_limit=0.5)
     assert [h["outside_width"] for h in res.history] == [1, 1]
-    assert res.history[-1]["spill_fraction"] == 0.01
+    assert res.history[-1]["spill_fraction"] == res.history[-1]["running_spill_fraction"] == 0.01
 
 
 def test_the_spill_guard_speaks_before_the_lost_guard():
@@ -150,15 +151,17 @@ def test_the_spill_guard_speaks_before_the_lost_guard():
                  lost_fraction_limit=0.001)
 
 
-def test_a_load_that_spilled_while_the_bed_slumped_stops_at_the_first_window():
-    # the overload map's case: 2.6 % gone over the edges at the start-up, none falling in the window
-    with pytest.raises(StabilityError, match=r"2 at the start, 0 falling now: 1\.96 %"):
-        run_loop(SpillingDem(0, inserted=102), K, max_iterations=3, lost_reference=100,
+def test_a_load_that_spilled_while_the_bed_slumped_runs_on():
+    # the pour and the bed's slump are the set-up's (coupler/scenes/conveyor_load.py): 2.6 % gone over the edges
+    # before the loop, none falling in the window, is not judged; the scene reports the load carried
+    res, _ = run_loop(SpillingDem(0, inserted=102), K, max_iterations=2, lost_reference=100,
+                      spill_fraction_limit=0.01, lost_fraction_limit=0.5)
+    assert res.history[0]["spilled_at_start"] == 2 and res.history[0]["running_spill_fraction"] == 0.0
+    # spill on the running belt is judged, and the message names what went before the loop apart
+    with pytest.raises(StabilityError, match=r"2 particles are falling off the running belt's edges at iteration 1: "
+                                             r"2\.00 % of the 100 .*\(3 more went over the edges while the bed was"):
+        run_loop(SpillingDem(2, inserted=103), K, max_iterations=3, lost_reference=100,
                  spill_fraction_limit=0.01, lost_fraction_limit=0.5)
-    # one particle (0.99 %) is within the limit
-    res, _ = run_loop(SpillingDem(0, inserted=101), K, max_iterations=1, lost_reference=100,
-                      spill_fraction_limit=0.01)
-    assert res.history[0]["spilled_at_start"] == 1
 
 
 def test_particles_in_a_steep_troughs_valley_are_not_behind_the_wall():

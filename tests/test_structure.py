@@ -301,8 +301,7 @@ SCENE_OUTPUT_WORDS = {"bearing", "bearing_loads", "roll_forces", "roll_contact",
                       "sag_mid_m", "sag_max_m", "sag_mid_span", "ovality", "twist_hold_moment"}
 # A generic module that still names a scene's output or key, waiting for a file another change holds now
 # (each must still be there: the test says when one has gone)
-WAITING_OUTPUTS = {"preflight/membrane_check.py": "the lead's file this session: its advice names "
-                                                   "bulk.cross_section, the conveyor's key (move it to the scene)"}
+WAITING_OUTPUTS: dict = {}
 
 
 # A scene's own key that a generic room reads for its own machinery, with why

@@ -122,3 +122,43 @@ def test_the_offset_stays_along_the_undeformed_normal_at_a_narrow_concave_fold()
     u[:, 2] = -0.003
     fac = p.wall(u, "iteration 1, swap 1")
     assert np.allclose(fac.vertices - ref.vertices, [0.0, 0.0, -0.003], atol=1e-15)
+
+
+def _two_facets(scale):
+    """Two facets of longest edge 0.1 m x ``scale``; the second (a roll gap's sliver: 0.1 x
+    0.005 m x scale) its own far node moved."""
+    s = scale
+    v = np.array([[[0, 0, 0], [0.1 * s, 0, 0], [0, 0.05 * s, 0]],
+                  [[1, 0, 0], [1 + 0.1 * s, 0, 0], [1, 0.005 * s, 0]]], float)
+    return v
+
+
+@pytest.mark.parametrize("scale, refused", [(1.0, True), (0.2, False)])
+def test_a_facet_below_the_particle_scale_may_fold_but_not_degenerate(scale, refused):
+    """The same fold (the sliver's far node pushed to 30 % of its edge across and tilted 70 deg)
+    breaks a wall at the particle's scale but not one whose facets are smaller than the particle
+    (radius 0.05 m against a 20 x 1 mm sliver): there it is the shell's answer at a roll line's
+    end, which no particle resolves. Pressed flat (quality below MIN_QUALITY_SMALL) or turned past
+    90 deg it is refused at any scale."""
+    from meshes.facets import FacetMesh
+
+    def mesh(v):
+        return FacetMesh(v, np.array([0, 1]), np.array([0, 0]), np.zeros((2, 3, 2)))
+
+    v0 = _two_facets(scale)
+    ref = mesh(v0)
+    v = v0.copy()
+    h = 0.005 * scale
+    v[1, 2] = [1, 0.3 * h * np.cos(np.radians(70)), 0.3 * h * np.sin(np.radians(70))]
+    p = check_wall(mesh(v), ref, radius=0.05)
+    assert (p is not None) == refused
+    if refused:
+        assert p.kind == "collapsed" and p.facet == 1
+    flat = v0.copy()
+    flat[1, 2] = [1 + 0.05 * scale, 1e-4 * h, 0]  # onto the opposite edge: degenerate
+    p = check_wall(mesh(flat), ref, radius=0.05)
+    assert p is not None and p.kind == "collapsed" and p.facet == 1
+    back = v0.copy()
+    back[1, 2] = [1, 0.3 * h * np.cos(np.radians(100)), 0.3 * h * np.sin(np.radians(100))]
+    p = check_wall(mesh(back), ref, radius=0.05)
+    assert p is not None and p.facet == 1 and p.kind in ("collapsed", "inverted")

@@ -75,6 +75,8 @@ HISTORY_KEYS = {
     "outside_width": "particles in the domain whose centre is more than r beyond the wall's lateral edges "
                      "(falling off the belt's edges)",
     "spill_fraction": "(spilled_at_start + outside_width) / particles inserted",
+    "running_spill_fraction": "outside_width / particles on the wall at the start: the running belt's spill, "
+                              "the one dem.spill_fraction_limit judges",
     "u_scale_m": "max |u_fe| over nodes and components: the scale of residual_displacement (absolute "
                  "residual = residual_displacement x u_scale_m, what the divergence guard watches)",
     "window": "the averaging window: its length (s), what ended it ('fixed' length, the 'target_error' "
@@ -550,14 +552,14 @@ class FixedPointLoop:
 
     def _guard(self, entry):
         spill = self.s.spill_fraction_limit
-        if spill is not None and entry.get("spill_fraction", 0.0) > spill:
+        if spill is not None and entry.get("running_spill_fraction", 0.0) > spill:
             # first: a spilling load also empties the domain, and the lost guard's advice is the wall's
             raise StabilityError(
-                f"{entry['spilled_at_start'] + entry['outside_width']} particles have spilled over the belt's edges "
-                f"by iteration {entry['iteration']} ({entry['spilled_at_start']} at the start, "
-                f"{entry['outside_width']} falling now: {100 * entry['spill_fraction']:.2f} % of the load > "
-                f"dem.spill_fraction_limit = {100 * spill:g} %): the belt carries less than the case asks. "
-                + self.s.spill_advice)
+                f"{entry['outside_width']} particles are falling off the running belt's edges at iteration "
+                f"{entry['iteration']}: {100 * entry['running_spill_fraction']:.2f} % of the "
+                f"{self.lost_reference} it carried at the start > dem.spill_fraction_limit = {100 * spill:g} % "
+                f"({entry['spilled_at_start']} more went over the edges while the bed was poured and started, "
+                "before the loop): the belt carries less than the case asks. " + self.s.spill_advice)
         lim = self.s.lost_fraction_limit
         if lim is None or "lost_fraction" not in entry or entry["lost_fraction"] <= lim:
             return

@@ -10,7 +10,10 @@ start (the conveyor's skirts drop): those particles have left the domain before 
 begins (inserted - reference). In the loop, particles whose centre is more than a radius
 beyond the wall's lateral extent (y, across the belt in every scene) are falling off it.
 Both are counted apart (``spilled_at_start``, ``outside_width``, ``spill_fraction``), so that
-a spilling load is stopped with advice on the load, not on the wall's moves.
+a spilling load is stopped with advice on the load, not on the wall's moves. Only the running
+belt's spill is judged (``running_spill_fraction``: falling off it now, of the particles it
+started with): what the pour and the bed's slump lost before the loop is the set-up's, and the
+scene reports the load the belt actually carries instead.
 """
 from __future__ import annotations
 
@@ -45,4 +48,5 @@ def count(particles, facets, reference: int, radius: float, inserted: int | None
     before = 0 if inserted is None else max(0, int(inserted) - reference)
     return {"particles": int(len(p)), "behind_wall": behind, "left_domain": int(left),
             "lost_fraction": (behind + left) / max(reference, 1), "spilled_at_start": before,
-            "outside_width": outside, "spill_fraction": (before + outside) / max(reference + before, 1)}
+            "outside_width": outside, "spill_fraction": (before + outside) / max(reference + before, 1),
+            "running_spill_fraction": outside / max(reference, 1)}

@@ -28,7 +28,8 @@ from meshes.belt_geometry import belt_mesh, radial_direction
 
 from ..baselines import analytic, shell_validity
 from ..case import belt_section
-from ..preflight import budget, membrane_check
+from ..preflight import budget
+from . import conveyor_membrane as membrane_check
 from ..run import bed_library, dem_timing
 from ..statistics import uncertainty
 from ..coupling.fixed_point import FixedPointLoop
@@ -41,7 +42,7 @@ from ..case.sections import (COUPLING, DEM, MAX_CENTRE_ROLL, MAX_ELEMENT, MAX_LA
     MAX_ROLL_GAP, MAX_SIM_TIME, MAX_TENSION, MIN_BELT_WIDTH, MIN_LAYER, OUTPUT, SEED_DOC, TRANSFER,
     check_layer, check_seed, check_windows)
 from ..run.timing import Timers
-from . import Picture, Scene, conveyor_beds, conveyor_energy, conveyor_fidelity, conveyor_page
+from . import Picture, Scene, conveyor_beds, conveyor_energy, conveyor_fidelity, conveyor_load, conveyor_page
 from .belt_output import ROLL_DIAMETER_DRAWN, roll_cylinders
 from .common import (SceneCheckpoints, ShellWallProblem, close_dem, history_reporter, loop_settings, make_dem,
                      record_loop)
@@ -263,10 +264,6 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False, resume: dict 
             on_belt, inserted = dem.atoms, dem.inserted
             summary["dem"].update({"particles_inserted": inserted, "particles_on_belt_at_start": on_belt,
                                    "spilled_while_pouring": inserted - on_belt})
-            if inserted < 0.99 * n_part:
-                warnings.append(f"the DEM inserted only {inserted} of {n_part} particles: the load is "
-                                f"{100 * inserted / n_part:.0f} % of bulk.cross_section")
-                prog.say("WARNING: " + warnings[-1])
         else:
             on_belt = resume["scene"]["on_belt"]
             summary["dem"].update(resume["scene"]["dem_summary"])
@@ -291,8 +288,15 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False, resume: dict 
             # The skirts dropped when the start-up began: what the bed lost over the edges while it
             # slumped is spill (as with the rigid start-up, counted before the loop), not particles
             # the wall's staged moves lost (those stay inside the measured swap margin).
-            on_belt = loop.lost_reference = dem.atoms
-            summary["dem"].update({"particles_on_belt_at_start": on_belt, "spilled_while_pouring": inserted - on_belt})
+        if resume is None:  # the load is the case's, not what the pour left (conveyor_load.py)
+            on_belt, summary["load_carried"] = conveyor_load.top_up(dem, scene, facets, n_part, r, prog.say)
+            loop.lost_reference = on_belt
+            summary["dem"].update({"particles_inserted": dem.inserted, "particles_on_belt_at_start": on_belt,
+                                   "spilled_while_pouring": dem.inserted - on_belt})
+            w = conveyor_load.describe(summary["load_carried"], m["cross_section"])
+            if w:
+                warnings.append(w)
+                prog.say("WARNING: " + w)
         res = loop.run(facets, resume=state)
         if beds is not None:  # the bed made a whole run: it may be reused
             with timers.phase("io"):

@@ -32,7 +32,8 @@ from meshes.facets import facets_from_mesh
 from .. import transfer
 from ..baselines import shell_validity, trough_beam
 from ..case.data import derived
-from ..preflight import membrane_check, swap_limits
+from ..preflight import swap_limits
+from . import conveyor_membrane as membrane_check
 from ..case.schema import AUTO
 from ..case.sections import COUPLING, DEM
 from ..errors import CaseError
@@ -150,7 +151,7 @@ def analytic_load(mesh, case) -> np.ndarray:
 
 
 def predicted_fe_state(case, build_model) -> tuple[float, dict]:
-    """(mid-span sag [m], membrane state of coupler/preflight/membrane_check.assess) of the FE belt
+    """(mid-span sag [m], the membrane state of membrane_check.assess) of the FE belt
     under its weight and the analytic load."""
     bm, model = build_model(case)
     sol = model.solve(analytic_load(bm.mesh, case), self_weight=True)

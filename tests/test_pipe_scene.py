@@ -269,6 +269,29 @@ def test_the_overlap_model_decides_what_the_empty_belt_presses_on_its_rolls():
     assert sum(sliding.values()) > 2 * sum(welded.values())
 
 
+def test_the_layered_welded_belt_formed_freely_presses_its_upper_side_rolls(monkeypatch):
+    """FE only (DOLFINx), the welded EP800/4 belt at 0.1 m pitch (stations nearly a line support): formed without
+    membrane force (run.forming_strain) it presses the 30 and 150 degree rolls (measured 72 and 62 N/m against
+    a weight of 126 N/m); with the curvature alone (e0 = 0: bent about its mid-surface, B k0 = 21.9 kN/m round
+    the pipe released by the solve) it shrinks off them (78, 48, 0, 0, 0, 48 N/m: its weight only;
+    docs/pipe-conveyor.md, "The layered section")."""
+    import numpy as np
+
+    from coupler.scenes.pipe import report, run
+
+    case = _quick_case(pitch=0.1, element_size=0.025, station_layer=None)
+    upper = {}
+    for free in (True, False):
+        if not free:
+            monkeypatch.setattr(run, "forming_strain", lambda section, k0: np.zeros_like(k0))
+        pm, fe = run.build_model(case)
+        o = report.outputs(pm, fe.solve(np.zeros_like(pm.mesh.nodes), self_weight=True))
+        w = float(-fe.weight[2]) / (pm.n_spans * pm.pitch)  # N per metre of pipe
+        upper[free] = np.array([o["contact_N"][f"s1_r{k}"] for k in (2, 4)]) / pm.pitch
+    assert np.all(upper[True] > 0.25 * w)
+    assert np.all(upper[False] <= 1e-6 * w)
+
+
 def test_the_running_belts_rolls_push_along_their_normals_and_one_node_holds_the_turn():
     """FE only (DOLFINx), the sliding overlap: pipe.roll_friction = 0 (the running belt; a roll takes an axial
     force only through lateral creep, i.e. while the pipe turns) leaves every roll force along the roll's

@@ -62,6 +62,10 @@ Q_REDUCED = 2  # transverse shear (3-point rule / 2x2 Gauss)
 # drilling penalty: exact for the theta_z mass (P2+B3: cubic^2; Q9: 3x3 Gauss is exact);
 # the 6-point degree-4 triangle rule leaves one zero-energy theta_z mode (docs/shell-theory.md)
 Q_DRILL = {"triangle6": 6, "quad9": 4}
+# The prestress's geometric stiffness (see ShellModel.__init__): quad9 on the reduced rule; triangle6
+# (quadratic + cubic bubble) needs its full rule for the string (1 % off the tensioned strip on the
+# degree-2 rule) and keeps the spurious compressive mode (tests/test_wrinkling.py): use quad9 in compression
+Q_GEOMETRIC = {"triangle6": Q_FULL, "quad9": Q_REDUCED}
 LIFT_BLOCK = 256  # lifting solves per multi-right-hand-side solve: 256 x 1e5 dofs = 200 MB dense
 
 
@@ -190,16 +194,21 @@ class ShellModel:
         dxF = ufl.dx(domain=msh, metadata={"quadrature_degree": Q_FULL})
         dxR = ufl.dx(domain=msh, metadata={"quadrature_degree": Q_REDUCED})
         dxD = ufl.dx(domain=msh, metadata={"quadrature_degree": Q_DRILL[cell_type]})
+        dxG = ufl.dx(domain=msh, metadata={"quadrature_degree": Q_GEOMETRIC[cell_type]})
         A, B, D, S = self.c_A, self.c_B, self.c_D, self.c_S
 
         def q(x, M, y):  # x . M . y
             return ufl.dot(x, ufl.dot(M, y))
 
         a = (q(ev, A, eu) + q(ev, B, ku) + q(kv, B, eu) + q(kv, D, ku)) * dxF \
-            + self.c_N0 * ufl.dot(ufl.dot(ufl.grad(v), e1), ufl.dot(ufl.grad(u), e1)) * dxF \
+            + self.c_N0 * ufl.dot(ufl.dot(ufl.grad(v), e1), ufl.dot(ufl.grad(u), e1)) * dxG \
             + self.c_alpha * q(gv, S, gu) * dxF + (1 - self.c_alpha) * q(gv, S, gu) * dxR \
             + self.c_kd * du * dv * dxD
-        self.a_ufl, self.dx_full = a, dxF  # shared with shell_nonlinear (same forms, nonlinear membrane)
+        # The prestress's geometric stiffness on quad9's reduced rule, like the transverse shear: on the
+        # full rule it sees the w pattern of the reduced shear's (hourglass) mode, which a compression
+        # then softens into a spurious buckling mode 13-82 % below the plate's (ST2500 at 0.005-0.02 m);
+        # on the reduced rule FE buckling meets the closed form to 1e-4 (tests/test_wrinkling.py)
+        self.a_ufl, self.dx_full, self.dx_geometric = a, dxF, dxG  # shared with shell_nonlinear
         self.a = compat.form(a)
         self._k0, self._e0, self._f_k0 = None, None, None
         if initial_strain is not None and initial_curvature is None:
@@ -283,7 +292,7 @@ class ShellModel:
         """Linear buckling under the membrane prestress: the ``modes`` smallest compressions
         N [N/m, > 0] along e1 at which K_mat - N K_g turns singular (K_mat: the shell's stiffness
         without prestress; K_g: the prestress's geometric stiffness per N/m, the form
-        int (grad v e1).(grad u e1) dA of ``a_ufl``), with this model's supports and ties. The
+        int (grad v e1).(grad u e1) dA of ``a_ufl``, on its reduced rule), with this model's supports and ties. The
         generalised eigenproblem K_g phi = mu K_mat phi, largest mu = 1 / N, by scipy's ARPACK
         (a few thousand dofs: the check of coupler/baselines/wrinkling.py, not a run's tool)."""
         import scipy.sparse as sp
@@ -292,7 +301,7 @@ class ShellModel:
         (u, _), (v, _) = ufl.TrialFunctions(self.V), ufl.TestFunctions(self.V)
         e1 = self.frame[0]
         Kg = compat.assemble_matrix(compat.form(ufl.dot(ufl.dot(ufl.grad(v), e1), ufl.dot(ufl.grad(u), e1))
-                                                * self.dx_full))
+                                                * self.dx_geometric))
         Kg = Kg.PtAP(self.T) if self.T is not None else Kg
         Kg.zeroRowsColumns(self.bc_dofs, 0.0)
 

@@ -118,18 +118,20 @@ class NonlinearShellModel(ShellModel):
         F = ufl.action(self.a_ufl, self.w) \
             + (ufl.dot(ufl.dot(A, eps(u)), deta) + ufl.dot(ufl.dot(A, eta), eps(v))
                + ufl.dot(ufl.dot(A, eta), deta)
-               + ufl.dot(ufl.dot(B, kap_u), deta) + ufl.dot(ufl.dot(B, eta), kap_v)) * self.dx_full
+               + ufl.dot(ufl.dot(B, kap_u), deta) + ufl.dot(ufl.dot(B, eta), kap_v)) * self.dx_geometric
         self._eta = lambda z: (lambda gz1, gz2: ufl.as_vector([0.5 * ufl.dot(gz1, gz1), 0.5 * ufl.dot(gz2, gz2),
                                                                 ufl.dot(gz1, gz2)]))(ufl.dot(ufl.grad(z), e1),
                                                                                     ufl.dot(ufl.grad(z), e2))
         if self.take_up:
             e1v = ufl.as_vector([1.0, 0.0, 0.0])
             # dR/d eps_t (a vector over the test functions) and the take-up's own equation (a scalar)
-            b = -(ufl.dot(ufl.dot(A, e1v), eps(v) + deta) + ufl.dot(ufl.dot(B, e1v), kap_v)) * self.dx_full
+            b = -(ufl.dot(ufl.dot(A, e1v), eps(v)) + ufl.dot(ufl.dot(B, e1v), kap_v)) * self.dx_full \
+                - ufl.dot(ufl.dot(A, e1v), deta) * self.dx_geometric
             F = F + self.c_eps_t * b
             self.b_t = compat.form(b)
-            self.g_t = compat.form(-(ufl.dot(e1v, ufl.dot(A, eps(u) + eta - self.c_eps_t * e1v))
-                                     + ufl.dot(e1v, ufl.dot(B, kap_u))) * self.dx_full)
+            self.g_t = compat.form(-(ufl.dot(e1v, ufl.dot(A, eps(u) - self.c_eps_t * e1v))
+                                     + ufl.dot(e1v, ufl.dot(B, kap_u))) * self.dx_full
+                                   - ufl.dot(e1v, ufl.dot(A, eta)) * self.dx_geometric)
             self.c_t = float(self.section.A[0, 0]) * self.area
         self.F = compat.form(F)
         self.J = compat.form(ufl.derivative(F, self.w, ufl.TrialFunction(self.V)))

@@ -70,7 +70,7 @@ def _old_form(model, mat):
                      for d in (Q_FULL, Q_REDUCED, Q_DRILL[cell]))
     shear = 5 / 6 * t * (G[0] * gu[0] * gv[0] + G[1] * gu[1] * gv[1])
     a = (t * ufl.dot(ev, ufl.dot(Q, eu)) + t ** 3 / 12 * ufl.dot(kv, ufl.dot(Q, ku))) * dxF \
-        + model.c_N0 * ufl.dot(ufl.dot(ufl.grad(v), e1), ufl.dot(ufl.grad(u), e1)) * dxF \
+        + model.c_N0 * ufl.dot(ufl.dot(ufl.grad(v), e1), ufl.dot(ufl.grad(u), e1)) * model.dx_geometric \
         + alpha * shear * dxF + (1 - alpha) * shear * dxR + kd * t * du * dv * dxD
     return compat.form(a)
 

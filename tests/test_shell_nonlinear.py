@@ -93,7 +93,11 @@ def test_small_load_matches_linear_strip():
     w_mid = -nl.u[mid, 2].mean()
     right = np.abs(model.mesh.nodes[:, 0] - L) < 1e-9
     assert -nl.u[right, 0].mean() == pytest.approx(8 * w_mid ** 2 / (3 * L), rel=0.05)
-    assert _rel(nl.reactions, lin.reactions) < 1e-3
+    assert _rel(nl.reactions[:, 2], lin.reactions[:, 2]) < 1e-3  # 7e-6 observed
+    # in-plane reactions are second order (zero in the linear model) and self-equilibrated: the
+    # dead end traction carries the tension (0.05 N at a node of 18 N vertical, sums 1e-11 N)
+    assert np.abs(nl.reactions[:, :2]).max() < 1e-2 * np.abs(lin.reactions[:, 2]).max()
+    assert np.abs(nl.reactions[:, :2].sum(axis=0)).max() < 1e-9 * 100.0 * L
     assert nl.reactions[:, 2].sum() == pytest.approx(100.0 * L, rel=1e-9)
     assert 1 <= nl.timings["newton_iterations"] <= 10
 

@@ -7,11 +7,12 @@ Tolerances, from the discretisation:
   * four sides, EP800/4, quad9 at 0.01 m: the FE is stiffer by +0.8 %, the same at 0.005 m
     (converged: the share of the fully integrated transverse shear in the element's PSRI
     stiffens it; with the shear made 100 x stiffer FE and closed form agree to 1e-4): 1.5 %;
+    ST2500 at 0.02 m: 1e-4 observed (its D22 << D11 mode is shear-free): 0.5 %;
   * one side free, the Ritz form and the FE agree to 0.2 % (EP800/4 at 0.02 and 0.01 m alike,
-    ST2500 at 0.005 m): 0.5 %.
-ST2500's four-sided patch is not among them: there the quad9 element's shear at the PSRI
-weight of its 2.8 mm bending thickness leaves a spurious mode (w alternating between vertex
-and mid-side nodes) that buckles first, 13 % below the closed form even at 0.005 m (docs/stability.md).
+    ST2500 at 0.01 m): 0.5 %.
+Before the prestress's geometric stiffness moved to the reduced rule (adapters/dolfinx_shell.py),
+quad9 and triangle6 buckled in a spurious mode (w alternating between vertex and mid-side nodes)
+13-89 % below these forces: test_the_geometric_stiffness_leaves_no_spurious_mode keeps it out.
 """
 import dataclasses
 
@@ -45,7 +46,8 @@ def fe_buckling(section, a, b, h, free_edge):
 @pytest.mark.parametrize("name, a, b, h, free, tol", [
     ("EP800/4", 0.3, 0.2, 0.01, False, 0.015),
     ("EP800/4", 0.6, 0.2, 0.02, True, 0.005),
-    ("ST2500", 0.3, 0.1, 0.005, True, 0.005),  # 0.01 m is 65 % low here: the spurious mode
+    ("ST2500", 0.6, 0.2, 0.02, False, 0.005),
+    ("ST2500", 0.3, 0.1, 0.01, True, 0.005),
 ])
 def test_closed_form_matches_the_shells_buckling(name, a, b, h, free, tol):
     sec = preset(name)
@@ -82,3 +84,26 @@ def test_mindlin_ritz_reduces_to_the_kirchhoff_closed_forms():
     b = 0.1
     k = wrinkling.critical_compression(iso, 40 * b, b, True) * b ** 2 / (np.pi ** 2 * D)
     assert k == pytest.approx(6 * (1 - nu) / np.pi ** 2 + (1 / 40) ** 2, rel=1e-3)
+
+
+@pytest.mark.parametrize("cell_type", ["quad9", "triangle6"])
+def test_the_geometric_stiffness_leaves_no_spurious_mode_in_quad9(cell_type):
+    """ST2500 (bending thickness 2.8 mm) on a coarse mesh (0.02 m): quad9's first buckling mode is the
+    plate's, within 0.5 % of the closed form (1e-4 observed), not an element mode (which buckled at
+    3.1 kN/m against the plate's 17.8 kN/m with the geometric stiffness on the full rule). triangle6
+    keeps its full rule (the string needs it) and its spurious mode: 2.0 kN/m, below a third of the
+    plate's - the reason the conveyor's nonlinear belt is meshed with quad9 (docs/stability.md)."""
+    sec = preset("ST2500")
+    m = plate_mesh(0.6, 0.2, 0.02, cell_type)
+    X = m.nodes
+    ex = np.where((abs(X[:, 0]) < 1e-9) | (abs(X[:, 0] - 0.6) < 1e-9))[0]
+    ey = np.where((abs(X[:, 1]) < 1e-9) | (abs(X[:, 1] - 0.2) < 1e-9))[0]
+    c0 = np.where(np.linalg.norm(X, axis=1) < 1e-9)[0]
+    c1 = np.where(np.linalg.norm(X - [0.6, 0, 0], axis=1) < 1e-9)[0]
+    sup = [Support(ex, (2,), rotations=(0,)), Support(ey, (2,), rotations=(1,)), Support(c0, (0, 1)), Support(c1, (1,))]
+    fe = ShellModel(m, sec, sup, width=0.2).buckling_prestress(1)[0]
+    plate = wrinkling.critical_compression(sec, 0.6, 0.2)
+    if cell_type == "quad9":
+        assert fe == pytest.approx(plate, rel=0.005)
+    else:
+        assert fe < plate / 3

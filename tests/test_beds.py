@@ -151,15 +151,18 @@ def test_the_beds_combine_what_the_scene_names(tmp_path):
     assert not {"standard_errors", "bearing_loads_middle_station_N", "baselines", "flexure_resistance"} & set(top)
     assert set(top["beds"]["outputs"]) == {"metrics.sag_mid_m"}
 
-    def conveyor_bed(sag, n_min):
+    def conveyor_bed(sag, n_min, carried):
         return {"kind": "conveyor", "status": "done", "bed_scatter": {"beds": 1}, "dem": {},
                 "metrics": {"sag_mid_span_m": sag, "sag_mid_span_se_m": 1e-4,
-                            "membrane_forces": {"min_principal": {"N_per_m": n_min}}}}
+                            "membrane_forces": {"min_principal": {"N_per_m": n_min}}},
+                "load_carried": {"fraction": carried, "top_ups": []}}
 
     top = {"bed_scatter": {"beds": 1}}
-    bed_report._combine(tmp_path, top, {"done": [0, 1], "requested": 2}, [conveyor_bed(0.010, -5.0),
-                                                                         conveyor_bed(0.012, -3.0)])
+    bed_report._combine(tmp_path, top, {"done": [0, 1], "requested": 2}, [conveyor_bed(0.010, -5.0, 1.0),
+                                                                         conveyor_bed(0.012, -3.0, 0.98)])
     assert top["metrics"]["membrane_forces"] == {"min_principal": {"N_per_m": -5.0}, "of_bed": 0}
+    # the load carried is the least of the beds' (the run's loads are those of that load at most)
+    assert top["load_carried"] == {"fraction": 0.98, "top_ups": [], "of_bed": 1}
     assert top["standard_errors"]["sag_mid_span_m"] == pytest.approx(top["beds"]["outputs"]["metrics.sag_mid_span_m"]["se"])
     assert "bed_scatter" not in top and top["standard_errors"]["meaning"].startswith("the mean over 2 independent beds")
 

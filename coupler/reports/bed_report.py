@@ -123,7 +123,8 @@ def _bed_outputs(summaries: list[dict]):
 def _combine(out: Path, summary: dict, beds: dict, summaries: list[dict]) -> None:
     n = len(summaries)
     what = _bed_outputs(summaries)
-    trees = [{k: s.get(k) for k in (*what.combined, "dem")} for s in summaries]
+    tops = {block.split(".")[0] for block, _ in what.least}  # a least block may be a section of its own
+    trees = [{k: s.get(k) for k in (*what.combined, "dem", *tops)} for s in summaries]
     for t in trees:  # the DEM's counts, not its per-run timings
         t["dem"] = {k: v for k, v in (t["dem"] or {}).items() if not isinstance(v, (dict, list))}
     least = [(block, number, [(i, _pop(t, block)) for i, t in zip(beds["done"], trees)]) for block, number in what.least]

@@ -133,5 +133,6 @@ BED_OUTPUTS = BedOutputs(
     combined=("bearing_loads_middle_station_N", "bearing_loads_middle_station_se_N", "metrics", "flexure_resistance",
               "main_resistance", "bearing_loads_all_stations", "roll_support"),
     same_in_every_bed=("mode", "fe", "belt_section", "baselines", "bearing_convention"),
-    least=(("metrics.membrane_forces", "min_principal.N_per_m"),), standard_errors=_standard_errors,
+    least=(("metrics.membrane_forces", "min_principal.N_per_m"), ("load_carried", "fraction")),
+    standard_errors=_standard_errors,
     dropped=("bed_scatter",))  # the one-bed note: N beds measure their scatter

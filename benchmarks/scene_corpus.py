@@ -3,7 +3,8 @@
 corpus caps (bulk.radius pinned larger than auto's where the cap binds), one bed each
 (dem.beds = 1: the scenes are on trial, not their statistics).
 
-The corpus spans what a designer meets: belt width 0.5-2.0 m (DIN 22107's centre roll for
+Three designed cases (d00-d02) follow the 32: wide, deep troughs (1.4-2.0 m, 40-45 deg) loaded to
+90-95 % of their DIN cross-section at CEMA's 2 % string sag. The corpus spans what a designer meets: belt width 0.5-2.0 m (DIN 22107's centre roll for
 each width), troughing 20-45 deg, pitch 0.8-2.0 m, tension 5-80 kN (raised in three cases of four to a designer's 1.5 % sag), speed 0-6 m/s, steel-cord
 and fabric belts given as presets, as constructions and as measured sections, three bulks
 (gravel, coal, iron ore) and fills from 20 % to 100 % of the DIN 22101 cross-section (20 deg
@@ -131,6 +132,38 @@ def corpus(n: int = N_CASES, seed: int = SEED) -> list[dict]:
         out.append({"name": name, "text": text, "B_m": B, "angle_deg": round(lam, 1), "pitch_m": round(a, 3),
                     "tension_kN": round(T / 1e3, 1), "speed_m_s": round(v, 2), "belt": belt_name, "bulk": bulk,
                     "fill_of_din": round(fill, 2), "radius_m": round(r, 4), "radius_pinned": r > r_auto + 1e-12})
+    return out + designed()
+
+
+# Wide, deep troughs loaded near their DIN 22101 cross-section at a designer's tension (CEMA's 2 %
+# string sag), where a belt's centre strip sags up to twice the string: (B, angle, pitch, belt, bulk, fill)
+DESIGNED = [(1.6, 45.0, 1.2, 0, "ore", 0.9), (2.0, 45.0, 1.4, 5, "coal", 0.95), (1.4, 40.0, 1.5, 2, "gravel", 0.95)]
+
+
+def designed() -> list[dict]:
+    out = []
+    for k, (B, lam, a, ib, bulk, fill) in enumerate(DESIGNED):
+        lM = CENTRE_ROLL[B]
+        belt_name, belt_lines, mass = BELTS[ib]
+        rho, rho_b, mu, mur, e = BULKS[bulk]
+        A = fill * din_area(B, lM, lam)
+        T = 9.81 * (mass * B + A * rho_b) * a / (8 * 0.02)
+        r = min(max(0.05 * lM, (A * 2 * a * rho_b / rho / (MAX_PARTICLES * 4.0 / 3.0 * math.pi)) ** (1.0 / 3.0)), lM / 8.0)
+        name = f"d{k:02d}"
+        text = "\n".join([
+            "[case]", f'name = "{name}"', 'kind = "conveyor"',
+            f'description = "designed: B {B} m, {lam:.0f} deg, pitch {a:.2f} m, {T / 1e3:.1f} kN (2 % string sag), '
+            f'{belt_name}, {bulk}, fill {100 * fill:.0f} % of DIN"',
+            "", "[belt]", f"width = {B}", f"pitch = {a:.3f}", f"troughing_angle_deg = {lam:.2f}",
+            f"centre_roll = {lM}", f"mass_per_area = {mass}", f"tension = {T:.1f}", "speed = 3.0",
+            "", "[belt_section]", *belt_lines,
+            "", "[bulk]", f"radius = {r:.4f}", f"density = {rho}", f"bulk_density = {rho_b}", f"cross_section = {A:.5f}",
+            "youngs_modulus = 1.2e7", "poisson_ratio = 0.25", f"restitution = {e}", f"friction = {mu}",
+            f"belt_friction = {mu}", f"rolling_friction = {mur}", f"fill_width = {0.55 * B:.3f}",
+            "", "[dem]", "beds = 1", ""])
+        out.append({"name": name, "text": text, "B_m": B, "angle_deg": lam, "pitch_m": a, "tension_kN": round(T / 1e3, 1),
+                    "speed_m_s": 3.0, "belt": belt_name, "bulk": bulk, "fill_of_din": fill, "radius_m": round(r, 4),
+                    "radius_pinned": r > 0.05 * lM + 1e-12})
     return out
 
 
@@ -221,7 +254,7 @@ def write_page(rows, minutes, jobs):
     text = [
         "# The scene corpus: physics-only conveyors, run as a new user would",
         "",
-        "`benchmarks/scene_corpus.py` (the docstring says how the 32 cases are drawn) checks and runs each",
+        "`benchmarks/scene_corpus.py` (the docstring says how the 32 cases are drawn and the 3 designed ones chosen) checks and runs each",
         "case with `case.fidelity = \"auto\"`, one bed and at most 3000 particles, and classifies how it ends:",
         "`done` (converged, converged within noise, or one-way), `refused by check` / `refused at run time`",
         "(exit 2, one paragraph, at a limit of `docs/stability.md`), or `FAIL` (an engine abort, a traceback,",

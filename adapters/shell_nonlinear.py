@@ -84,8 +84,6 @@ class NewtonError(EngineError):
 class NonlinearShellModel(ShellModel):
     """Green–Lagrange membrane variant of :class:`ShellModel`; see the module docstring."""
 
-    NOISE_STATE_RTOL = 0.02  # the kept LU serves the loop's noise solves if made within 2 % of the state
-
     def __init__(self, *args, rtol: float = 1e-10, max_iter: int = 25, n_steps: int = 1,
                  min_step: float = 1.0 / 256, take_up: bool = False, warm_start: bool = True, **kwargs):
         super().__init__(*args, **kwargs)
@@ -217,7 +215,7 @@ class NonlinearShellModel(ShellModel):
                 J = self._tangent(x, eps_t)
                 self._factor(J)
                 J.destroy()
-                self._factored, fresh, self._lu_x = True, False, x.copy()
+                self._factored, fresh = True, False
             ksp = self._nl_ksp
             d = self._back(ksp, -r)
             de = 0.0
@@ -308,27 +306,20 @@ class NonlinearShellModel(ShellModel):
         loads = [np.asarray(f, float) for f in loads]
         if not loads:
             return []
-        about_last = for_noise and self.last_x is not None
-        if about_last:
+        kept = for_noise and self.last_x is not None and getattr(self, "_factored", False)
+        if kept:
             x0, e0, f0 = self.last_x, float(self.last_eps_t), self.last_f
         else:
             mean = self.solve(np.mean(loads, axis=0), self_weight, initial=self.last_x)
             x0, e0 = mean.dofs, float(mean.take_up_strain)
         t0 = time.perf_counter()
         F = [self.load_vector(f, self_weight) for f in loads]
-        if not about_last:
+        if not kept:
             f0 = np.mean(F, axis=0)
-        # the kept LU serves the noise only while it is the tangent of (nearly) this state: a Newton
-        # that kept an older one (its residual fell fast enough) leaves a tangent of another load,
-        # stiffer where the junction's compression has grown since, and a noise measured through it
-        # too small (the corpus's c07 missed 'within noise' by 1.05-1.3 x three times)
-        stale = getattr(self, "_lu_x", None) is None or (
-            np.linalg.norm(x0 - self._lu_x) > self.NOISE_STATE_RTOL * max(np.linalg.norm(x0), 1e-300))
-        if not (about_last and getattr(self, "_factored", False) and not stale):
             J = self._tangent(x0, e0)
             self._factor(J)
             J.destroy()
-            self._factored, self._lu_x = True, x0.copy()
+            self._factored = True
         ksp = self._nl_ksp
         B = np.stack([self._to_local(f - f0) for f in F], axis=1)
         B[self.bc_dofs] = 0.0

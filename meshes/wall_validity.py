@@ -17,8 +17,10 @@ to a wall that was valid when undeformed:
   than the particle radius (the slivers of a roll gap, at the end of a roll's line support) is
   a detail no particle resolves: its folds are the shell's local answer at a support's end (a
   singular point of a line support), not a broken wall. It is judged by what the engine itself
-  cannot take only: a facet turned past ``MAX_TURN_SMALL`` (facing away) or degenerate (shape
-  quality below ``MIN_QUALITY_SMALL``, an edge below ``MIN_EDGE``: 3.8 aborted on one 14 um long).
+  cannot take only: degenerate (shape quality below ``MIN_QUALITY_SMALL``, an edge below
+  ``MIN_EDGE``: 3.8 aborted on one 14 um long; its mesh walls are two-sided, so a sliver folded
+  over at a roll's end, facing away, is no problem for it: the heavy designed ore conveyor d00's
+  first start-up swap turned one by 93 deg under particles of 32 mm radius).
 - **outside the box**: any vertex (the reader would drop the facet and shift later ids).
 - **seam open**: on a periodic axis, the wall's vertices at the lower end of the period and
   those at its upper end must be the same points but for the period: a step along the
@@ -43,7 +45,6 @@ from .facets import FacetMesh
 
 MAX_TURN = math.radians(60.0)  # rad; the linear shell's slopes stay below ~0.13 rad
 MIN_KEEP = 0.5  # fraction of the undeformed quality / shortest edge a facet keeps at least
-MAX_TURN_SMALL = math.radians(90.0)  # rad; a facet below the particle scale: facing away from its side
 MIN_QUALITY_SMALL = 0.01  # shape quality a facet below the particle scale keeps at least (degenerate below)
 MIN_EDGE = 1e-4  # m; the shortest edge any facet keeps (7 x the 14 um that made 3.8 abort)
 SEAM_TOL = 0.05  # particle radii: a step at the periodic seam below a contact's overlap (~1-4 % r)
@@ -96,14 +97,12 @@ def check_wall(wall: FacetMesh, reference: FacetMesh, box=None, periodic=(False,
                        f"{rule}; {int(bad.sum())} such facet(s)")
     n, n0 = wall.normals(), reference.normals()
     cos = np.einsum("ij,ij->i", np.nan_to_num(n), np.nan_to_num(n0))
-    turned = cos < np.where(small, math.cos(MAX_TURN_SMALL), math.cos(MAX_TURN))
+    turned = (cos < math.cos(MAX_TURN)) & ~small
     if turned.any():
         i = int(np.flatnonzero(turned)[np.argmin(cos[turned])])
         ang = math.degrees(math.acos(float(np.clip(cos[i], -1.0, 1.0))))
-        limit = MAX_TURN_SMALL if small[i] else MAX_TURN
         return problem("inverted", i, f"its normal turned by {ang:.0f} deg from the undeformed wall's (at most "
-                       f"{math.degrees(limit):.0f} deg{' for a facet below the particle scale' if small[i] else ''}); "
-                       f"{int(turned.sum())} such facet(s)")
+                       f"{math.degrees(MAX_TURN):.0f} deg); {int(turned.sum())} such facet(s)")
     if box is not None:
         box = np.asarray(box, dtype=float).reshape(3, 2)
         out = np.any((v < box[:, 0]) | (v > box[:, 1]), axis=(1, 2))

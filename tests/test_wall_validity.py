@@ -138,8 +138,9 @@ def test_a_facet_below_the_particle_scale_may_fold_but_not_degenerate(scale, ref
     """The same fold (the sliver's far node pushed to 30 % of its edge across and tilted 70 deg)
     breaks a wall at the particle's scale but not one whose facets are smaller than the particle
     (radius 0.05 m against a 20 x 1 mm sliver): there it is the shell's answer at a roll line's
-    end, which no particle resolves. Pressed flat (quality below MIN_QUALITY_SMALL) or turned past
-    90 deg it is refused at any scale."""
+    end, which no particle resolves. Pressed flat (quality below MIN_QUALITY_SMALL) it is refused at
+    any scale; folded over (facing away) it is refused at the particle's scale only (the engine's
+    walls are two-sided)."""
     from meshes.facets import FacetMesh
 
     def mesh(v):
@@ -161,4 +162,6 @@ def test_a_facet_below_the_particle_scale_may_fold_but_not_degenerate(scale, ref
     back = v0.copy()
     back[1, 2] = [1, 0.3 * h * np.cos(np.radians(100)), 0.3 * h * np.sin(np.radians(100))]
     p = check_wall(mesh(back), ref, radius=0.05)
-    assert p is not None and p.facet == 1 and p.kind in ("collapsed", "inverted")
+    assert (p is not None) == refused
+    if refused:
+        assert p.facet == 1 and p.kind in ("collapsed", "inverted")

@@ -176,6 +176,8 @@ def test_the_nonlinear_shell_judges_compression_by_wrinkling(seed_belt):
     assert state["verdict"] == "strongly compressive" and 1 < w["min_margin"] < 100
     j = w["junction"]
     assert j["region"] == "roll gap" and j["N_per_m"] == state["along_belt"]["N_per_m"] and j["margin"] >= w["min_margin"]
+    # judged at the plate's scale: the mean over the belt's thickness around the cell, milder than its peak
+    assert j["N_per_m"] < j["resolved_N_per_m"] < 0
     p = w["patches"][0]
     # the margin is the critical force of the patch over the compression of its level
     assert p["margin"] == pytest.approx(p["critical_N_per_m"] / p["level_N_per_m"], rel=1e-12)

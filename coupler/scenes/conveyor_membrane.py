@@ -24,8 +24,10 @@ reaches the patch's critical force as a plate (coupler/baselines/wrinkling.py, c
 shell's own buckling: tests/test_wrinkling.py). A patch is a connected set of cells whose
 force along the belt is compressive (beyond the floor), its length ``a`` along the belt and
 width ``b`` across (developed) from the cells' extents, simply supported on its sides by the
-tensioned belt around it, or free on one side where it reaches the belt's edge. Judged
-conservatively: the patch's peak compression against the critical force of a patch
+tensioned belt around it, or free on one side where it reaches the belt's edge; the force is taken
+at the plate's scale (the mean over the belt's thickness around each cell, patches at least twice
+the thickness: a wrinkle is no shorter; the one-cell peak where a roll's line support ends is a
+singular point of the model). Judged conservatively: the patch's peak compression against the critical force of a patch
 compressed uniformly, and supports inside the patch (a roll under it) left out.
 StabilityError when a patch's margin N_cr / |N| falls below 1: the belt wrinkles, which no
 shell model here follows. Every run reports the margins, the roll-gap junction's first.
@@ -92,6 +94,23 @@ def _circular_extent(x: np.ndarray, period: float) -> float:
 LEVELS = (1.0, 0.8, 0.6, 0.4, 0.25, 0.1)  # of each compressed region's peak: the sets judged
 
 
+def resolved(n: np.ndarray, xy: np.ndarray, area: np.ndarray, t: float, period: float) -> np.ndarray:
+    """The force along the belt at the plate's scale: per cell the area-weighted mean over the cells
+    within the belt's thickness t of it (along, x periodic, and across). A wrinkle is no shorter than
+    about twice the thickness (plate theory ends there), so a peak on a smaller scale - the corner
+    where a roll's line support ends is a singular point of the model, its one-cell peak growing with
+    refinement - is not a patch that can wrinkle; the mean over its plate-sized neighbourhood is."""
+    out = n.copy()
+    rows = np.flatnonzero(n < 0)  # only compressed cells can lead a patch
+    for k in range(0, len(rows), 256):
+        i = rows[k:k + 256]
+        dx = np.abs(xy[i, 0][:, None] - xy[:, 0][None, :])
+        near = (np.minimum(dx, period - dx) <= t) & (np.abs(xy[i, 1][:, None] - xy[:, 1][None, :]) <= t)
+        w = near * area[None, :]
+        out[i] = (w @ n) / w.sum(axis=1)
+    return out
+
+
 def _patches(cells: np.ndarray, xy: np.ndarray, reach: float, period: float):
     """The connected components of ``cells`` (indices into xy), each an index array."""
     left = np.asarray(cells)
@@ -118,6 +137,8 @@ def wrinkling(mf, belt: dict, section, n_long: np.ndarray, name: np.ndarray, lim
     period = belt["pitch"] * belt["spans"]
     reach = 1.5 * belt["element_size"]  # neighbours: centroids of adjacent cells are closer than this
     size = np.sqrt(mf.area)
+    t = float(section.thickness)
+    raw, n_long = n_long, resolved(n_long, xy, mf.area, t, period)
     found = []
     for region in _patches(np.flatnonzero(n_long < -FLOOR_FRACTION * N0), xy, reach, period):
         i0 = int(region[np.argmin(n_long[region])])
@@ -126,8 +147,8 @@ def wrinkling(mf, belt: dict, section, n_long: np.ndarray, name: np.ndarray, lim
             level = f * n_long[i0]
             for members in _patches(region[n_long[region] <= level], xy, reach, period):
                 h = float(size[members].mean())
-                a_len = min(_circular_extent(xy[members, 0], period) + h, period)
-                b_wid = float(np.ptp(xy[members, 1])) + h
+                a_len = min(max(_circular_extent(xy[members, 0], period) + h, 2 * t), period)
+                b_wid = max(float(np.ptp(xy[members, 1])) + h, 2 * t)
                 free = bool(np.abs(xy[members, 1]).max() + 1.5 * h >= belt["width"] / 2)
                 ncr = critical_compression(section, a_len, b_wid, free_edge=free)
                 if best is None or ncr / -level < best["margin"]:
@@ -140,10 +161,10 @@ def wrinkling(mf, belt: dict, section, n_long: np.ndarray, name: np.ndarray, lim
            "min_margin": found[0]["margin"] if found else None}
     gap_cells = np.flatnonzero(name == "roll gap")
     if len(gap_cells):
-        j = int(gap_cells[np.argmin(n_long[gap_cells])])
+        j = int(gap_cells[np.argmin(raw[gap_cells])])
         hit = [p["margin"] for p in found if j in p["region"]]
-        out["junction"] = {"N_per_m": float(n_long[j]), **_where(j, mf, belt, name, dist),
-                           "margin": hit[0] if hit else None}
+        out["junction"] = {"N_per_m": float(raw[j]), "resolved_N_per_m": float(n_long[j]),
+                           **_where(j, mf, belt, name, dist), "margin": hit[0] if hit else None}
     for p in found:
         del p["region"]
     return out

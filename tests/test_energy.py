@@ -318,7 +318,7 @@ def test_lines_with_their_own_points_sum_to_the_lines_one_at_a_time():
 
 
 def test_main_resistance_text_and_rows():
-    from coupler.reports import main_resistance as mr
+    from coupler.scenes import conveyor_resistance as mr
 
     block = {"indentation": {"per_metre_N_per_m": 10.0, "per_metre_se_N_per_m": 0.1, "rubber_range_N_per_m": [3.0, 18.0]},
              "belt_flexure": {"per_metre_N_per_m": 3.0, "per_metre_se_N_per_m": 0.02, "rubber_range_N_per_m": [1.0, 5.0]},

@@ -135,7 +135,8 @@ def test_converges_to_the_known_fixed_point(relaxation, factor):
     err = np.abs(res.solution.u[:, 2] - U_STAR).max() / np.abs(U_STAR).max()
     assert err < 10 * 1e-6
     assert all(set(HISTORY_KEYS) - {"particles", "behind_wall", "left_domain", "lost_fraction",
-                                  "spilled_at_start", "outside_width", "spill_fraction"} <= set(h)
+                                  "spilled_at_start", "outside_width", "spill_fraction",
+                                  "running_spill_fraction"} <= set(h)
                for h in res.history)
 
 

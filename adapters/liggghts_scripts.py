@@ -146,25 +146,28 @@ def fill_region(scene: DemScene) -> str:
     return f"region fill cylinder {'xyz'[axis]} {c1:.9g} {c2:.9g} {radius:.9g} {lo:.9g} {hi:.9g} units box"
 
 
-def _insert(scene: DemScene, fix: str, seed: int, target: str) -> str:
+def _insert(scene: DemScene, fix: str, seed: int, target: str, tag: str = "") -> str:
     # In a periodic box all_in would keep every centre r away from the seams and leave
     # a gap in the poured bed there; periodic insertion wraps particles instead.
-    return (f"fix {fix} all insert/pack seed {seed} distributiontemplate pdd insert_every once overlapcheck yes "
-            f"all_in {'no' if any(scene.periodic) else 'yes'} {target} region fill")
+    return (f"fix {fix} all insert/pack seed {seed} distributiontemplate pdd{tag} insert_every once overlapcheck yes "
+            f"all_in {'no' if any(scene.periodic) else 'yes'} {target} region fill{tag}")
+
+
+def _pour_fixes(scene: DemScene, tag: str, templates: list[int], dist: int) -> list[str]:
+    """The particle templates and their distribution, fix ids suffixed ``tag``."""
+    m = scene.material
+    sizes = m.sizes()
+    lines = [f"fix pts{i}{tag} all particletemplate/sphere {templates[i]} atom_type 1 density constant {m.density:.9g} "
+             f"radius constant {rad:.9g}" for i, (rad, _) in enumerate(sizes)]
+    mix = " ".join(f"pts{i}{tag} {f:.9g}" for i, (_, f) in enumerate(sizes))  # mass fractions
+    return lines + [f"fix pdd{tag} all particledistribution/discrete {dist} {len(sizes)} {mix}"]
 
 
 def pour(scene: DemScene) -> list[str]:
-    m = scene.material
-    sizes = m.sizes()
-    seeds, dist_seed = insertion_seeds(scene.seed, len(sizes))
-    templates = [f"fix pts{i} all particletemplate/sphere {seeds[i]} atom_type 1 density constant {m.density:.9g} "
-                 f"radius constant {rad:.9g}" for i, (rad, _) in enumerate(sizes)]
-    mix = " ".join(f"pts{i} {f:.9g}" for i, (_, f) in enumerate(sizes))  # mass fractions
+    seeds, dist_seed = insertion_seeds(scene.seed, len(scene.material.sizes()))
     target = (f"particles_in_region {scene.fill_count}" if scene.fill_count
               else f"volumefraction_region {scene.fill_fraction:.6g}")
-    return [fill_region(scene), *templates,
-            f"fix pdd all particledistribution/discrete {dist_seed} {len(sizes)} {mix}",
-            _insert(scene, "ins", scene.seed, target)]
+    return [fill_region(scene), *_pour_fixes(scene, "", seeds, dist_seed), _insert(scene, "ins", scene.seed, target)]
 
 
 def top_up(scene: DemScene, n_pass: int, target: int) -> list[str]:
@@ -185,21 +188,11 @@ def pour_more(scene: DemScene, k: int, target: int) -> list[str]:
     particle centres (free space only: overlapcheck), with a region, templates, distribution and
     insertion of its own (ids suffixed ``_more{k}``): a bed read from a restart has none of the
     pour's fixes. Seeds: primes > 10000, none equal to another of this insertion's (3.8 aborts)."""
-    m = scene.material
-    sizes = m.sizes()
-    templates, dist = insertion_seeds(scene.seed + 7919 * k, len(sizes))
+    templates, dist = insertion_seeds(scene.seed + 7919 * k, len(scene.material.sizes()))
     seed = _primes_after(max(templates + [dist]) + 7919 * k, 1)[0]
     tag = f"_more{k}"
-    region = fill_region(scene).replace("region fill ", f"region fill{tag} ", 1)
-    lines = [region]
-    lines += [f"fix pts{i}{tag} all particletemplate/sphere {templates[i]} atom_type 1 density constant "
-              f"{m.density:.9g} radius constant {rad:.9g}" for i, (rad, _) in enumerate(sizes)]
-    mix = " ".join(f"pts{i}{tag} {f:.9g}" for i, (_, f) in enumerate(sizes))
-    lines.append(f"fix pdd{tag} all particledistribution/discrete {dist} {len(sizes)} {mix}")
-    lines.append(f"fix ins{tag} all insert/pack seed {seed} distributiontemplate pdd{tag} insert_every once "
-                 f"overlapcheck yes all_in {'no' if any(scene.periodic) else 'yes'} "
-                 f"particles_in_region {int(target)} region fill{tag}")
-    return lines
+    return [fill_region(scene).replace("region fill ", f"region fill{tag} ", 1), *_pour_fixes(scene, tag, templates, dist),
+            _insert(scene, f"ins{tag}", seed, f"particles_in_region {int(target)}", tag)]
 
 
 def in_fill_region(scene: DemScene, points) -> np.ndarray:

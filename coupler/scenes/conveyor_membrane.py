@@ -45,16 +45,22 @@ FLOOR_FRACTION = 0.01
 ERROR_FRACTION = 1.0
 
 
+def developed(centroid: np.ndarray, belt: dict) -> np.ndarray:
+    """The signed developed coordinate s across the belt per centroid (meshes.belt_geometry: the
+    fold at l_M/2 + gap/2, the wings unrolled), m."""
+    c = belt["centre_roll"] / 2 + belt["roll_gap"] / 2
+    ay = np.abs(centroid[:, 1])
+    return np.where(ay <= c, ay, c + (ay - c) / math.cos(math.radians(belt["troughing_angle_deg"]))) * np.sign(centroid[:, 1])
+
+
 def regions(centroid: np.ndarray, belt: dict) -> tuple[np.ndarray, np.ndarray]:
     """(region across, distance to the nearest idler station [m]) per cell centroid.
 
     Across, by the developed coordinate s of meshes.belt_geometry (the fold at
     l_M/2 + gap/2): 'centre roll', 'roll gap', 'wing', 'edge' (outside the DIN 22101
     usable width 0.9 B - 0.05 m, where no bulk lies)."""
-    lM, gap, lam = belt["centre_roll"], belt["roll_gap"], math.radians(belt["troughing_angle_deg"])
-    c = lM / 2 + gap / 2
-    ay = np.abs(centroid[:, 1])
-    s = np.where(ay <= c, ay, c + (ay - c) / math.cos(lam))
+    lM, gap = belt["centre_roll"], belt["roll_gap"]
+    s = np.abs(developed(centroid, belt))
     usable = max(0.9 * belt["width"] - 0.05, lM + 2 * gap) / 2
     name = np.select([s <= lM / 2, s <= lM / 2 + gap, s <= usable], ["centre roll", "roll gap", "wing"], "edge")
     a = belt["pitch"]
@@ -130,10 +136,7 @@ def wrinkling(mf, belt: dict, section, n_long: np.ndarray, name: np.ndarray, lim
     N0 = mf.prestress
     c = mf.centroid
     _, dist = regions(c, belt)
-    lM, gap, lam = belt["centre_roll"], belt["roll_gap"], math.radians(belt["troughing_angle_deg"])
-    k = lM / 2 + gap / 2
-    ay = np.abs(c[:, 1])
-    xy = np.column_stack([c[:, 0], np.where(ay <= k, ay, k + (ay - k) / math.cos(lam)) * np.sign(c[:, 1])])
+    xy = np.column_stack([c[:, 0], developed(c, belt)])
     period = belt["pitch"] * belt["spans"]
     reach = 1.5 * belt["element_size"]  # neighbours: centroids of adjacent cells are closer than this
     size = np.sqrt(mf.area)
@@ -227,7 +230,7 @@ def check(mf, belt: dict, section=None) -> dict:
     """``assess``, raising StabilityError by the rule in the module doc: the linear shell's when
     strongly compressive, the nonlinear shell's (``section`` given) when a patch wrinkles."""
     linear = belt.get("shell_model", "linear") == "linear"
-    state = assess(mf, belt, section)
+    state = assess(mf, belt, None if linear else section)  # the linear rule needs no patches: none per solve
     if not linear and section is not None:
         msg = wrinkles(state, belt["tension"])
         if msg:

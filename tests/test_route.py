@@ -107,8 +107,9 @@ def test_route_errors_name_the_file_and_the_key(tmp_path, edit, key):
 def test_coupler_route_writes_the_answer_of_the_shipped_route(tmp_path):
     src = ROOT / "cases" / "route_overland"
     shutil.copy(src / "route.toml", tmp_path / "route.toml")
-    res = subprocess.run([sys.executable, "-m", "coupler", "route", str(tmp_path)], capture_output=True, text=True,
-                         cwd=ROOT, timeout=120)
+    # the design code alone (its [cells] are tests/test_route_coupled.py's)
+    res = subprocess.run([sys.executable, "-m", "coupler", "route", str(tmp_path), "--design-only"],
+                         capture_output=True, text=True, cwd=ROOT, timeout=120)
     assert res.returncode == 0, res.stderr
     out = tmp_path / "results"
     s = json.loads((out / "summary.json").read_text())

@@ -4,6 +4,8 @@ route.png (tension, sag and elevation along the route), as coupler/reports/outpu
 one writer."""
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..baselines import analytic
@@ -118,3 +120,136 @@ def plot(d: Design) -> PanelPlot:
                                    Panel("elevation [m]", {"route": (xs, d.z_flights)}, {"route": "k-"})],
                      "position along the belt from the tail [m]",
                      f"{d.route['route']['name']}: design code (DIN 22101, CEMA beside)")
+
+
+# ---------------------------------------------------------------------------- from the coupled cells
+COUPLED_HEADER = ["tension coupled [N]", "tension coupled se [N]", "sag ratio coupled [-]", "sag ratio coupled se [-]",
+                  "centre roll load coupled [N]", "centre roll load coupled se [N]", "wing roll load coupled [N]",
+                  "wing roll load coupled se [N]", "main resistance coupled [N/m]", "main resistance coupled se [N/m]"]
+NAMES = ("sag_ratio", "centre_roll", "wing_roll")  # the RouteCell names route.csv shows beside the tension
+
+
+def _node_value(fits: dict, name: str, T: float, T_se: float):
+    """(value, se) of a fitted quantity at T, the tension's own SE carried through d y/dT = -b/T²."""
+    f = fits.get(name)
+    if f is None:
+        return None, None
+    return f(T), math.hypot(f.se_at(T), f.b / T ** 2 * T_se)
+
+
+def coupled_nodes(d: Design, c) -> list[dict]:
+    """Per node of the coupled profile: tension, sag ratio, roll loads, main resistance per metre
+    (the fit plus the idlers' K_x), each (value, se); the carrying strand before the loading point
+    (empty: DIN's f there) has no cell values."""
+    p, x_load = c.profile, d.route["loading"]["position"]
+    out = []
+    for x, s, T, se in zip(p.x, p.strand, p.T, c.tension_se):
+        fits = c.carry if s == CARRYING else c.ret
+        row = {"tension": (float(T), float(se))}
+        cell = not (s == CARRYING and x < x_load)
+        for n in NAMES:
+            row[n] = _node_value(fits, n, T, se) if cell else (None, None)
+        v, e = _node_value(fits, "resistance", T, se) if cell else (None, None)
+        kx = c.kx[0] if s == CARRYING else c.kx[1]
+        row["resistance"] = (None, None) if v is None else (v + kx, e)
+        out.append(row)
+    return out
+
+
+def _fmt(v, spec=".6g"):
+    return "" if v is None else format(v, spec)
+
+
+def coupled_rows(d: Design, c) -> Rows:
+    """route.csv with the coupled columns beside the design code's (the same nodes in the same order)."""
+    base = rows(d)
+    out = []
+    for r, n in zip(base.rows, coupled_nodes(d, c)):
+        cells = []
+        for k in ("tension", *NAMES, "resistance"):
+            v, e = n[k]
+            cells += [_fmt(v), _fmt(e, ".3g")]
+        out.append(r + cells)
+    return Rows("route.csv", HEADER + COUPLED_HEADER, out)
+
+
+def coupled_summary(d: Design, c) -> dict:
+    """summary.json's 'coupled' block: the drive force and power ± SE beside DIN's and CEMA's, the take-up,
+    the passes, the cells, the fits with their residuals, where the sag limit or a roll rating is passed."""
+    v, p, lim = d.route["belt"]["speed"], c.profile, d.route["limits"]
+    nodes = coupled_nodes(d, c)
+    passed = []
+    for strand, limit in ((CARRYING, lim["carry_sag_ratio"]), (RETURN, lim["return_sag_ratio"])):
+        over = [(x, n["sag_ratio"][0]) for x, s, n in zip(p.x, p.strand, nodes)
+                if s == strand and n["sag_ratio"][0] is not None and n["sag_ratio"][0] > limit]
+        if over:
+            passed.append({"strand": strand, "from_m": min(x for x, _ in over), "to_m": max(x for x, _ in over),
+                           "largest_sag_ratio": max(s for _, s in over), "limit": limit})
+    loads = [max(n["centre_roll"][0] or 0.0, n["wing_roll"][0] or 0.0) for n in nodes]
+    rating = lim["roll_rating"]
+    F, F_se = p.peripheral_force, c.peripheral_force_se
+    return {
+        "peripheral_force_N": F, "peripheral_force_se_N": F_se, "power_at_drive_pulley_W": F * v,
+        "power_at_drive_pulley_se_W": F_se * v, "take_up_force_N": 2.0 * p.take_up_tension,
+        "take_up_governed_by": p.governed_by, "tight_side_N": p.tight, "slack_side_N": p.slack,
+        "beside": {"din22101_f": {"f": d.route["resistances"]["f"], "peripheral_force_N": d.din.peripheral_force,
+                                  "power_at_drive_pulley_W": d.din.peripheral_force * v},
+                   "cema": {"peripheral_force_N": d.cema.peripheral_force,
+                            "power_at_drive_pulley_W": d.cema.peripheral_force * v}},
+        "lowest_tension_N": {s: float(p.T[p.strand == s].min()) for s in (CARRYING, RETURN)},
+        "highest_tension_N": float(p.T.max()),
+        "sag_limit_passed": passed,
+        "roll_load_N": {"largest": max(loads), "rating": rating,
+                        "rating_exceeded": bool(rating is not None and max(loads) > rating)},
+        "idler_bearings_N_per_m": {"carrying": c.kx[0], "return": c.kx[1],
+                                   "source": "CEMA's K_x (the cells do not model the idlers' bearings and seals)"},
+        "fits": {"carrying": {n: f.as_dict(_UNITS.get(n, "")) for n, f in c.carry.items()},
+                 "return": {n: f.as_dict(_UNITS.get(n, "")) for n, f in c.ret.items()}},
+        "cells": [{"tension_N": T, "folder": folder, "load_kg_per_m": q} for T, folder, q in c.cells],
+        "passes": c.passes, "converged": c.converged, "stopped_because": c.why,
+        "cell_identity": "a cell is its whole case text: the [cells] base case (belt, section, shell model, idlers, "
+                         "bulk, speed, DEM and coupling settings, seed) with belt.tension; one already done for "
+                         "that text is read, not rerun",
+    }
+
+
+_UNITS = {"resistance": "N/m", "sag_ratio": "-", "centre_roll": "N", "wing_roll": "N"}
+
+
+def coupled_plot(d: Design, c) -> PanelPlot:
+    """route.png with the coupled answer: tension ± 2 SE, sag ratio, elevation, against DIN's and CEMA's."""
+    p, q = d.din, c.profile
+    nodes = coupled_nodes(d, c)
+    curves, sags, styles, sag_styles = {}, {}, {}, {}
+    for strand, mark in ((CARRYING, "-"), (RETURN, "--")):
+        on = p.strand == strand
+        x = p.x[on]
+        se = c.tension_se[on]
+        curves[f"{strand}, coupled"] = (x, q.T[on] / 1e3)
+        curves[f"{strand}, coupled ± 2 SE"] = (np.concatenate([x, x[::-1]]),
+                                               np.concatenate([q.T[on] + 2 * se, (q.T[on] - 2 * se)[::-1]]) / 1e3)
+        curves[f"{strand}, DIN f"] = (x, p.T[on] / 1e3)
+        curves[f"{strand}, CEMA"] = (x, d.cema.T[on] / 1e3)
+        styles.update({f"{strand}, coupled": "k" + mark, f"{strand}, coupled ± 2 SE": "C7:",
+                       f"{strand}, DIN f": "C0" + mark, f"{strand}, CEMA": "C1" + mark})
+        sg = [(xi, n["sag_ratio"][0]) for xi, s, n in zip(p.x, p.strand, nodes) if s == strand
+              and n["sag_ratio"][0] is not None]
+        if sg:
+            sags[f"{strand}, coupled"] = (np.array([a for a, _ in sg]), 100 * np.array([b for _, b in sg]))
+            sag_styles[f"{strand}, coupled"] = "k" + mark
+        sags[f"{strand}, string at DIN's T"] = (x, 100 * np.array([sag_ratio(d, strand, xi, T)
+                                                                  for xi, T in zip(x, p.T[on])]))
+        sag_styles[f"{strand}, string at DIN's T"] = "C0" + mark
+    lim = d.route["limits"]
+    for strand, key in ((CARRYING, "carry_sag_ratio"), (RETURN, "return_sag_ratio")):
+        sags[f"{strand} limit"] = (np.array([0.0, d.route.length]), np.array([100 * lim[key]] * 2))
+        sag_styles[f"{strand} limit"] = "C3" + (":" if strand == CARRYING else "-.")
+    xs = np.asarray(d.x_flights)
+    v = d.route["belt"]["speed"]
+    title = (f"{d.route['route']['name']}: coupled {q.peripheral_force * v / 1e3:.1f} ± "
+             f"{c.peripheral_force_se * v / 1e3:.1f} kW, DIN f {p.peripheral_force * v / 1e3:.1f} kW, "
+             f"CEMA {d.cema.peripheral_force * v / 1e3:.1f} kW")
+    return PanelPlot("route.png", [Panel("belt tension [kN]", curves, styles),
+                                   Panel("sag / pitch [%]", sags, sag_styles),
+                                   Panel("elevation [m]", {"route": (xs, d.z_flights)}, {"route": "k-"})],
+                     "position along the belt from the tail [m]", title)

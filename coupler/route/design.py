@@ -92,8 +92,9 @@ def _stretches(r: Route, x_ends, breaks):
 
 
 def din_pieces(r: Route, m: Masses, primary_carry=None, primary_return=None):
-    """The pieces of both strands. ``primary_carry(i, q_G)``, ``primary_return(i)``: the primary
-    resistance per metre of flight i [N/m] (default DIN's f; CEMA's for its profile)."""
+    """The pieces of both strands. ``primary_carry(i, q_G, x0, x1)``, ``primary_return(i, x0, x1)``: the
+    primary resistance per metre of flight i over the stretch x0..x1 [N/m] (default DIN's f; CEMA's for
+    its profile; the coupled cells' at the stretch's tension, coupler/route/coupled.py)."""
     idl, sp, res = r["idlers"], r["special"], r["resistances"]
     x_ends, _, angles = flight_geometry(r)
     L = float(x_ends[-1])
@@ -101,18 +102,18 @@ def din_pieces(r: Route, m: Masses, primary_carry=None, primary_return=None):
     tilt_end = L if sp["tilt_length"] is None else sp["tilt_length"]
     f_of = [fl["f"] if fl["f"] is not None else res["f"] for fl in r.flights]
     if primary_carry is None:
-        def primary_carry(i, q_G):
+        def primary_carry(i, q_G, *_):
             return din.primary_per_metre(f_of[i], m.q_RO, m.q_B, q_G, angles[i])
     if primary_return is None:
-        def primary_return(i):
+        def primary_return(i, *_):
             return din.primary_per_metre(f_of[i], m.q_RU, m.q_B, 0.0, angles[i])
     pieces = []
     for i, a, b in _stretches(r, x_ends, (x_load, tilt_end)):
         q_G = m.q_G if a >= x_load else 0.0
         d = angles[i]
-        pieces += [Piece(CARRYING, a, b, primary_carry(i, q_G)),
+        pieces += [Piece(CARRYING, a, b, primary_carry(i, q_G, a, b)),
                    Piece(CARRYING, a, b, din.gradient_per_metre(m.q_B, q_G, d), "gradient"),
-                   Piece(RETURN, a, b, primary_return(i)),
+                   Piece(RETURN, a, b, primary_return(i, a, b)),
                    # the return strand runs downhill where the route rises
                    Piece(RETURN, a, b, din.gradient_per_metre(m.q_B, 0.0, -d), "gradient")]
         if sp["tilt_deg"] > 0 and b <= tilt_end:
@@ -190,14 +191,14 @@ def design(r: Route) -> Design:
         on = carry & (din_profile.x >= x_ends[i]) & (din_profile.x <= x_ends[i + 1])
         return float(np.mean(din_profile.T[on]))
 
-    def cema_carry(i, q_G):
+    def cema_carry(i, q_G, *_):
         c = cema.classic(m.q_B, q_G, idl["carry_pitch"], mean_T(i), idl["roll_diameter"])
         if c.note and c.note not in notes:
             notes.append(c.note)
         # the carrying idlers' K_x (its A_i is a carrying idler's) and the flexure of belt and load
         return c.idler_friction_N_per_m + c.belt_flexure_carrying_N_per_m + c.load_flexure_N_per_m
 
-    def cema_return(i):
+    def cema_return(i, *_):
         c = cema.classic(m.q_B, 0.0, idl["carry_pitch"], mean_T(i), idl["roll_diameter"])
         return c.belt_flexure_return_N_per_m  # the book's 0.015 W_b: belt flexure and return idlers
 

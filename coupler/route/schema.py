@@ -138,6 +138,23 @@ LIMITS = Section("The limits judged along the route.", {
                        max=1.0e6),
 }, required=False)
 
+CELLS = Section("The coupled cells along the route (coupler/route/coupled.py): the carrying strand by a "
+                "conveyor case run as a study at the route's tensions, the return strand by the FE belt alone.", {
+    "base": Key(str, "the carrying cell's case folder, relative to route.toml: its belt, idlers, bulk and speed are "
+                "the route's (checked); none = the design code only", default=None),
+    "count": Key(int, "cells per pass, log-spaced over the carrying strand's tension range", default=3, min=3,
+                 max=20),
+    "return_count": Key(int, "tensions of the return strand's FE belt, log-spaced over its range", default=3,
+                        min=3, max=20),
+    "folder": Key(str, "the cells' study folder, relative to route.toml: a cell already run there for the same "
+                  "case text is read, not rerun", default="results/cells"),
+    "max_passes": Key(int, "passes at most: each resamples where the coupled tension range left the sampled one",
+                      default=4, min=1, max=10),
+    "range_margin": Key(float, "how far (relative) the coupled tension range may leave the sampled one before it "
+                        "is resampled (the fit's a + b/T extrapolates so far)", default=0.02, min=0.0, max=0.5),
+}, required=False)
+
 SECTIONS = {"route": ROUTE, "belt": BELT, "idlers": IDLERS, "bulk": BULK, "loading": LOADING,
-            "resistances": RESISTANCES, "special": SPECIAL, "take_up": TAKE_UP, "drive": DRIVE, "limits": LIMITS}
+            "resistances": RESISTANCES, "special": SPECIAL, "take_up": TAKE_UP, "drive": DRIVE, "limits": LIMITS,
+            "cells": CELLS}
 FLIGHTS = "flights"  # the array of tables, each validated against FLIGHT

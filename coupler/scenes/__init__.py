@@ -85,6 +85,18 @@ class BedOutputs:
 
 
 @dataclass(frozen=True)
+class RouteCell:
+    """What a conveyor's route (coupler/route/) reads of a scene's cells, in the route's words: the
+    quantities ``names`` (per metre of strand, a ratio, a roll's load) with their SE from a done run's
+    summary, the FE belt alone on the return strand, and whether a cell's case is the route's conveyor."""
+    names: tuple  # the quantities, e.g. ('resistance', 'sag_ratio', 'centre_roll', 'wing_roll')
+    carrying: Callable  # carrying(summary, pitch) -> {name: (value, se)}
+    load_per_metre: Callable  # load_per_metre(summary) -> the bulk the run carried [kg/m] or None
+    mismatches: Callable  # mismatches(case, want: dict) -> [phrase]: where the cell's case is not the route's
+    return_strand: Callable  # return_strand(case, pitch, tensions, workdir) -> [{name: (value, se)}], no DEM
+
+
+@dataclass(frozen=True)
 class Scene:
     kind: str
     doc: str
@@ -129,6 +141,7 @@ class Scene:
     # what the loop's spill guard advises (coupler/coupling/fixed_point.py), and the key of a load too large
     spill_advice: str = "Make the load smaller or pour it narrower."
     load_key: str | None = None
+    route_cell: RouteCell | None = None  # a route's cell of this scene (coupler/route/); None: no route's cell
 
 
 def registry() -> dict[str, Scene]:

@@ -42,7 +42,8 @@ from ..case.sections import (COUPLING, DEM, MAX_CENTRE_ROLL, MAX_ELEMENT, MAX_LA
     MAX_ROLL_GAP, MAX_SIM_TIME, MAX_TENSION, MIN_BELT_WIDTH, MIN_LAYER, OUTPUT, SEED_DOC, TRANSFER,
     check_layer, check_seed, check_windows)
 from ..run.timing import Timers
-from . import Picture, Scene, conveyor_beds, conveyor_energy, conveyor_fidelity, conveyor_load, conveyor_page
+from . import (Picture, RouteCell, Scene, conveyor_beds, conveyor_energy, conveyor_fidelity, conveyor_load, conveyor_page,
+               conveyor_route)
 from .belt_output import ROLL_DIAMETER_DRAWN, roll_cylinders
 from .common import (SceneCheckpoints, ShellWallProblem, close_dem, history_reporter, loop_settings, make_dem,
                      make_structure, record_loop)
@@ -546,6 +547,10 @@ PLUGIN = Scene(kind="conveyor", doc="a troughed belt over three-roll idler stati
                picture=picture, bed_files=bearing_files, study_outputs=study_outputs,
                report_tables=conveyor_page.report_tables, charts=conveyor_page.charts, figures=conveyor_page.FIGURES,
                sag_history_key="sag_mid_m", bed_outputs=conveyor_page.BED_OUTPUTS, load_key="bulk.cross_section",
+               route_cell=RouteCell(conveyor_route.CARRY_NAMES, conveyor_route.carrying, conveyor_route.load_per_metre,
+                                    conveyor_route.mismatches,
+                                    lambda case, pitch, tensions, workdir=None: conveyor_route.return_strand(
+                                        case, pitch, tensions, build_model, workdir)),
                spill_advice="Reduce bulk.cross_section, pour it narrower (bulk.fill_width) or widen the belt (belt.width).",
                # the bearing loads' radial components, the sag, the flexure resistance (the axial loads are zero
                # by construction)

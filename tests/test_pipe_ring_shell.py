@@ -58,10 +58,13 @@ LENGTH = 0.02  # m, the slice
 LAYERED = belt_section.section_from_case({"preset": "EP800/4"}, {"thickness": None, "mass_per_area": MASS})
 
 
-def shell_forces(n_circ, overlap_model, forming, weight, layered=False, membrane_free=True):
+def shell_forces(n_circ, overlap_model, forming, weight, layered=False, membrane_free=True, model_class=None,
+                 scale=1.0):
     """``overlap_model``: "none" (seamless), "overlap" (sliding, unilateral) or "welded". ``layered``: the
     EP800/4 preset, formed without membrane force (``membrane_free``, the scene's) or about its mid-surface
-    (the curvature alone, N = B k0: the scene's forming before), on the scene's geometry (neutral_offset)."""
+    (the curvature alone, N = B k0: the scene's forming before), on the scene's geometry (neutral_offset).
+    ``model_class``: the shell (default the linear ShellModel); ``scale``: the forming and the weight
+    scaled (gravity and k0, e0), the ring's closed form not (tests/test_shell_nonlinear_contact.py)."""
     from adapters.dolfinx_shell import ShellMaterial, ShellModel, Support, Tie, cylinder_forming_curvature
 
     tie_model = "welded" if overlap_model == "welded" else "sliding"
@@ -90,9 +93,10 @@ def shell_forces(n_circ, overlap_model, forming, weight, layered=False, membrane
     if layered and tie_model == "sliding" and len(inner):
         sup.append(Support(inner, components=(), rotations=(1, 2)))
     ties = [Tie(rm.overlap_pairs, rm.pair_normal, model=tie_model, unilateral=True)] if len(inner) else None
-    k0 = cylinder_forming_curvature(rm.mesh, (0, 0, 0), (1, 0, 0), rm.radius) if forming else None
+    k0 = scale * cylinder_forming_curvature(rm.mesh, (0, 0, 0), (1, 0, 0), rm.radius) if forming else None
     e0 = forming_strain(mat, k0) if forming and layered and membrane_free else None
-    model = ShellModel(rm.mesh, mat, sup, ties=ties, initial_curvature=k0, initial_strain=e0)
+    model = (model_class or ShellModel)(rm.mesh, mat, sup, ties=ties, initial_curvature=k0, initial_strain=e0,
+                                        gravity=(0.0, 0.0, -interfaces.G * scale))
     sol = model.solve(self_weight=weight)
     force = dict(zip(sol.contact.nodes.tolist(), sol.contact.force.tolist()))
     per_roll = np.array([sum(force[int(i)] for i in r.nodes) for r in rm.rolls]) / LENGTH

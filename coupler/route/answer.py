@@ -192,6 +192,10 @@ def coupled_summary(d: Design, c) -> dict:
         "peripheral_force_N": F, "peripheral_force_se_N": F_se, "power_at_drive_pulley_W": F * v,
         "power_at_drive_pulley_se_W": F_se * v, "take_up_force_N": 2.0 * p.take_up_tension,
         "take_up_governed_by": p.governed_by, "tight_side_N": p.tight, "slack_side_N": p.slack,
+        "peripheral_force_rubber_range_N": None if c.rubber_range is None else list(c.rubber_range),
+        "power_rubber_range_W": None if c.rubber_range is None else [F_ * v for F_ in c.rubber_range],
+        "rubber_range_meaning": "both strands' resistance at the ends of the rubber data's assumed range (E' 5-15 "
+                                "MPa, tan delta 0.05-0.25, the carcass's loss): a systematic bound, not in the SE",
         "beside": {"din22101_f": {"f": d.route["resistances"]["f"], "peripheral_force_N": d.din.peripheral_force,
                                   "power_at_drive_pulley_W": d.din.peripheral_force * v},
                    "cema": {"peripheral_force_N": d.cema.peripheral_force,
@@ -213,7 +217,8 @@ def coupled_summary(d: Design, c) -> dict:
     }
 
 
-_UNITS = {"resistance": "N/m", "sag_ratio": "-", "centre_roll": "N", "wing_roll": "N"}
+_UNITS = {"resistance": "N/m", "sag_ratio": "-", "centre_roll": "N", "wing_roll": "N", "resistance_low": "N/m",
+          "resistance_high": "N/m"}
 
 
 def coupled_plot(d: Design, c) -> PanelPlot:
@@ -246,8 +251,10 @@ def coupled_plot(d: Design, c) -> PanelPlot:
         sag_styles[f"{strand} limit"] = "C3" + (":" if strand == CARRYING else "-.")
     xs = np.asarray(d.x_flights)
     v = d.route["belt"]["speed"]
+    rr = "" if c.rubber_range is None else \
+        f" (rubber {c.rubber_range[0] * v / 1e3:.0f}-{c.rubber_range[1] * v / 1e3:.0f})"
     title = (f"{d.route['route']['name']}: coupled {q.peripheral_force * v / 1e3:.1f} ± "
-             f"{c.peripheral_force_se * v / 1e3:.1f} kW, DIN f {p.peripheral_force * v / 1e3:.1f} kW, "
+             f"{c.peripheral_force_se * v / 1e3:.2f}{rr} kW, DIN f {p.peripheral_force * v / 1e3:.1f} kW, "
              f"CEMA {d.cema.peripheral_force * v / 1e3:.1f} kW")
     return PanelPlot("route.png", [Panel("belt tension [kN]", curves, styles),
                                    Panel("sag / pitch [%]", sags, sag_styles),

@@ -65,8 +65,10 @@ def main(argv) -> int:
         items = [answer.coupled_rows(d, c), answer.coupled_plot(d, c), Text("route.html", page(s))]
         print(f"coupled cells ({len(c.cells)} cells, {len(c.passes)} pass(es); {c.why}): F_U "
               f"{cs['peripheral_force_N'] / 1e3:.2f} ± {cs['peripheral_force_se_N'] / 1e3:.2f} kN, "
-              f"{cs['power_at_drive_pulley_W'] / 1e3:.1f} ± {cs['power_at_drive_pulley_se_W'] / 1e3:.1f} kW at the "
-              f"drive pulley, take-up {cs['take_up_force_N'] / 1e3:.1f} kN")
+              f"{cs['power_at_drive_pulley_W'] / 1e3:.1f} ± {cs['power_at_drive_pulley_se_W'] / 1e3:.2f} kW at the "
+              f"drive pulley" + ("" if cs["power_rubber_range_W"] is None else " (the rubber data's range: "
+                                 + " to ".join(f"{W / 1e3:.1f}" for W in cs["power_rubber_range_W"]) + " kW)")
+              + f", take-up {cs['take_up_force_N'] / 1e3:.1f} kN")
     write_summary(out, s)
     write(out, items)
     print(f"results: {out}")
@@ -82,7 +84,9 @@ def page(s: dict) -> str:
     def kw(W):
         return f"{W / 1e3:.1f}"
     rows = [("coupled cells", f"{c['peripheral_force_N'] / 1e3:.2f} ± {c['peripheral_force_se_N'] / 1e3:.2f}",
-             f"{kw(c['power_at_drive_pulley_W'])} ± {kw(c['power_at_drive_pulley_se_W'])}",
+             f"{kw(c['power_at_drive_pulley_W'])} ± {c['power_at_drive_pulley_se_W'] / 1e3:.2f}"
+             + ("" if c["power_rubber_range_W"] is None else
+                f" (rubber data's range {kw(c['power_rubber_range_W'][0])} to {kw(c['power_rubber_range_W'][1])})"),
              f"{c['take_up_force_N'] / 1e3:.1f}"),
             (f"DIN 22101, f = {din['f']:g}", f"{din['peripheral_force_N'] / 1e3:.2f}",
              kw(din["power_at_drive_pulley_W"]), f"{din['take_up_force_N'] / 1e3:.1f}"),

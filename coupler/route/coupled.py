@@ -43,6 +43,7 @@ from .design import Design, din_pieces, flight_geometry, point_forces, solve
 from .fit import Fit, fit
 
 RESISTANCE = "resistance"  # the quantity whose fit sets the profile (coupler/scenes/__init__.py RouteCell)
+LOW, HIGH = "resistance_low", "resistance_high"  # at the ends of the rubber data's range, if the cell gives them
 ITERATIONS = 60  # the profile's fixed point: T -> resistances -> T (converges in a few: dR/dT L << 1)
 TOLERANCE = 1e-3  # N, largest change of a node's tension between two of its iterations
 
@@ -60,6 +61,7 @@ class Coupled:
     why: str = ""
     cells: list = field(default_factory=list)  # [(T, run folder, load per metre)]
     pending: str = ""  # cells submitted, not done yet (Slurm): no answer this time
+    rubber_range: tuple | None = None  # (low, high) drive force [N] at the ends of the rubber data's range
 
 
 def _T_at(prof: Profile, strand: str, x: float, L: float) -> float:
@@ -93,6 +95,18 @@ def integrate(r, d: Design, carry_R, return_R) -> Profile:
 
 def _with(f: Fit, a: float, b: float) -> Fit:
     return replace(f, a=a, b=b)
+
+
+def rubber_range(r, d: Design, carry: dict, ret: dict, kx) -> tuple | None:
+    """The drive force [N] with both strands' resistance at the low and at the high end of the rubber data's
+    range (their own fits: a systematic bound beside the statistical SE); None where a fit is missing."""
+    out = []
+    for end in (LOW, HIGH):
+        if end not in carry or end not in ret:
+            return None
+        fc, fr = carry[end], ret[end]
+        out.append(integrate(r, d, lambda T: fc(T) + kx[0], lambda T: fr(T) + kx[1]).peripheral_force)
+    return tuple(out)
 
 
 def answer(r, d: Design, carry: dict, ret: dict, kx) -> tuple[Profile, np.ndarray, float]:
@@ -195,11 +209,11 @@ def run(r, route_dir: Path, d: Design, executor: str = "local", cores: int | Non
                             f"{min(sampled_c):.0f}-{max(sampled_c):.0f} N")
             why = "; ".join(said)
             return Coupled(prof, T_se, F_se, carry, ret, kx, passes, True, why,
-                           [(T, *cell_rows[T]) for T in sampled_c])
+                           [(T, *cell_rows[T]) for T in sampled_c], rubber_range=rubber_range(r, d, carry, ret, kx))
         F_prev = F
     return Coupled(prof, T_se, F_se, carry, ret, kx, passes, False,
                    f"not settled in {cfg['max_passes']} passes (cells.max_passes): the last pass's answer",
-                   [(T, *cell_rows[T]) for T in sampled_c])
+                   [(T, *cell_rows[T]) for T in sampled_c], rubber_range=rubber_range(r, d, carry, ret, kx))
 
 
 def _where(prof: Profile, T: float) -> str:

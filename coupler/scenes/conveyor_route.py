@@ -9,7 +9,10 @@ The route's words (coupler/scenes/__init__.py RouteCell) and what they are here:
 - ``sag_ratio`` [-]: the mid-span sag on the centre line over the pitch;
 - ``centre_roll``, ``wing_roll`` [N]: the radial load on one roll of the middle station (its two
   bearings' Table 1 loads added; the wing roll the mean of the two wings). The SE of a sum is taken
-  as the sum of the SEs: the two bearings of a roll move together (an upper bound).
+  as the sum of the SEs: the two bearings of a roll move together (an upper bound);
+- ``resistance_low``, ``resistance_high`` [N/m]: the resistance at the ends of the rubber data's
+  assumed range (E' 5-15 MPa, tan delta 0.05-0.25, the carcass's loss; conveyor_energy.py), no SE:
+  a systematic bound, not a statistical error.
 """
 from __future__ import annotations
 
@@ -20,7 +23,7 @@ import numpy as np
 from ..errors import CaseError
 from .conveyor_report import idler_rolls, mid_sag
 
-CARRY_NAMES = ("resistance", "sag_ratio", "centre_roll", "wing_roll")
+CARRY_NAMES = ("resistance", "sag_ratio", "centre_roll", "wing_roll", "resistance_low", "resistance_high")
 
 
 def carrying(s: dict, pitch: float) -> dict:
@@ -40,7 +43,9 @@ def carrying(s: dict, pitch: float) -> dict:
             "sag_ratio": (None if sag is None or not pitch else sag / pitch,
                           None if sag_se is None or not pitch else sag_se / pitch),
             "centre_roll": add(("Fr2a", "Fr2b")),
-            "wing_roll": add(("Fr1a", "Fr1b", "Fr3a", "Fr3b"), 0.5)}
+            "wing_roll": add(("Fr1a", "Fr1b", "Fr3a", "Fr3b"), 0.5),
+            "resistance_low": ((mr.get("sum_rubber_range_N_per_m") or [None])[0], None),
+            "resistance_high": ((mr.get("sum_rubber_range_N_per_m") or [None, None])[1], None)}
 
 
 def load_per_metre(s: dict) -> float | None:
@@ -80,7 +85,7 @@ def return_strand(case, pitch: float, tensions, build_model, workdir=None) -> li
     resistance per metre (indentation of the roll's cover and belt flexure, the cell's rubber data: on
     the return the top cover meets the rolls, taken as the bottom's), the sag ratio, the load on the
     flat roll ('centre_roll') and 'wing_roll' None. Deterministic: no standard errors."""
-    from .conveyor_energy import MainResistance
+    from .conveyor_energy import LOSS_FACTOR_RANGE, STORAGE_MODULUS_RANGE, MainResistance
 
     out = []
     for T in tensions:
@@ -89,12 +94,17 @@ def return_strand(case, pitch: float, tensions, build_model, workdir=None) -> li
         bm, model = build_model(c, workdir)
         try:
             sol = model.solve(np.zeros_like(bm.mesh.nodes), self_weight=True)
-            parts = MainResistance(c, bm, model).fe_parts(sol)
+            mr = MainResistance(c, bm, model)
+            parts = mr.fe_parts(sol)
             if "indentation_N_per_m" not in parts or "belt_flexure_N_per_m" not in parts:
                 raise CaseError(case.source, "belt_section", None, "the covers' thickness, storage modulus and "
                                 "loss factors (the return strand's resistance needs them)", "none of them")
             roll = float(sum(sol.reactions[r.nodes, 2].sum() for r in idler_rolls(bm)))
+            # the rubber data's range as the cell's summary has it (conveyor_energy.MainResistance.block)
+            ind = [mr._indentation(sol, E, td)[0] / pitch for E in STORAGE_MODULUS_RANGE for td in LOSS_FACTOR_RANGE]
+            bf = [mr._flexure(sol, td, w, False)["per_metre_N_per_m"] for td in LOSS_FACTOR_RANGE for w in (0, 2)]
             out.append({"resistance": (parts["indentation_N_per_m"] + parts["belt_flexure_N_per_m"], None),
+                        "resistance_low": (min(ind) + min(bf), None), "resistance_high": (max(ind) + max(bf), None),
                         "sag_ratio": (mid_sag(bm.mesh, sol.u, pitch) / pitch, None),
                         "centre_roll": (roll, None), "wing_roll": (None, None)})
         finally:

@@ -197,3 +197,33 @@ def test_cells_errors_name_the_route_file_and_the_key(tmp_path):
     with pytest.raises(CaseError) as err:
         check_same_conveyor(r, case, hook, design(r).masses)
     assert err.value.key == "cells.base" and "belt.speed = 2, the route 2.5" in str(err.value)
+
+
+def test_a_cell_that_did_not_finish_stops_the_route_where_it_stands(tmp_path, monkeypatch):
+    """The route's low-tension end, the tail, is where a cell is most stretched: a cell that ends refused
+    stops the route with its tension and its position along the carrying strand."""
+    from coupler.errors import UserError
+
+    d_, r = _route(tmp_path)
+    _fake_cells(monkeypatch, lambda T: 10.0)
+    monkeypatch.setattr(C.Cells, "summaries", lambda self, Ts: {T: {"status": "refused" if T == min(Ts) else "done",
+                                                                    "T": T, "_dir": f"runs/tension_{T:g}"}
+                                                                for T in Ts})
+    with pytest.raises(UserError) as err:
+        coupled.run(r, d_, design(r), folder=tmp_path / "cells")
+    said = str(err.value)
+    assert "15.3 kN (the carrying strand at x = 0 m" in said and "refused" in said and "tension_15300" in said
+
+
+def test_cells_submitted_to_slurm_are_read_on_the_next_call(tmp_path, monkeypatch):
+    """--executor slurm submits the array and returns; the route answers once the cells are done."""
+    d_, r = _route(tmp_path)
+    _fake_cells(monkeypatch, lambda T: 10.0)
+    done = {"now": False}
+    monkeypatch.setattr(C.Cells, "summaries", lambda self, Ts: {
+        T: {"status": "done" if done["now"] else "pending", "T": T, "_dir": "x"} for T in Ts})
+    c = coupled.run(r, d_, design(r), executor="slurm", folder=tmp_path / "cells")
+    assert c.pending and "run 'coupler route' again" in c.pending and not c.passes
+    done["now"] = True
+    c = coupled.run(r, d_, design(r), executor="slurm", folder=tmp_path / "cells")
+    assert not c.pending and c.converged

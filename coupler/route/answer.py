@@ -209,7 +209,8 @@ def coupled_summary(d: Design, c) -> dict:
                                    "source": "CEMA's K_x (the cells do not model the idlers' bearings and seals)"},
         "fits": {"carrying": {n: f.as_dict(_UNITS.get(n, "")) for n, f in c.carry.items()},
                  "return": {n: f.as_dict(_UNITS.get(n, "")) for n, f in c.ret.items()}},
-        "cells": [{"tension_N": T, "folder": folder, "load_kg_per_m": q} for T, folder, q in c.cells],
+        "cells": [{"tension_N": T, "folder": folder, "load_kg_per_m": q, "converged": ok} for T, folder, q, ok in c.cells],
+        "cells_not_converged_N": [T for T, _, _, ok in c.cells if ok is False],
         "passes": c.passes, "converged": c.converged, "stopped_because": c.why,
         "cell_identity": "a cell is its whole case text: the [cells] base case (belt, section, shell model, idlers, "
                          "bulk, speed, DEM and coupling settings, seed) with belt.tension; one already done for "

@@ -69,6 +69,9 @@ def main(argv) -> int:
               f"drive pulley" + ("" if cs["power_rubber_range_W"] is None else " (the rubber data's range: "
                                  + " to ".join(f"{W / 1e3:.1f}" for W in cs["power_rubber_range_W"]) + " kW)")
               + f", take-up {cs['take_up_force_N'] / 1e3:.1f} kN")
+        if cs["cells_not_converged_N"]:
+            print("warning: cells not converged (coupling.max_iterations; their last iteration is used) at "
+                  + ", ".join(f"{T / 1e3:g} kN" for T in cs["cells_not_converged_N"]))
     write_summary(out, s)
     write(out, items)
     print(f"results: {out}")
@@ -99,7 +102,8 @@ def page(s: dict) -> str:
             res = ", ".join(f"{r:.3g}" for r in f["residuals"])
             fits += (f"<tr><td>{strand}</td><td>{e(n)} [{e(f['unit'])}]</td><td>{f['a']:.5g} + {f['b_N']:.5g}/T</td>"
                      f"<td>{res}</td><td>{'' if f['chi2_per_dof'] is None else format(f['chi2_per_dof'], '.3g')}</td></tr>")
-    cells = "".join(f"<tr><td>{x['tension_N'] / 1e3:g}</td><td>{e(str(x['folder']))}</td></tr>" for x in c["cells"])
+    cells = "".join(f"<tr><td>{x['tension_N'] / 1e3:g}</td><td>{x['load_kg_per_m'] or 0:.1f}</td>"
+                    f"<td>{'yes' if x['converged'] else 'NO'}</td><td>{e(str(x['folder']))}</td></tr>" for x in c["cells"])
     passed = "; ".join(f"{p['strand']} {p['from_m']:g}-{p['to_m']:g} m (up to {100 * p['largest_sag_ratio']:.2f} % "
                        f"against {100 * p['limit']:g} %)" for p in c["sag_limit_passed"]) or "nowhere"
     roll = c["roll_load_N"]
@@ -115,6 +119,6 @@ def page(s: dict) -> str:
 <h2>Fits against the tension T [N]</h2><table><tr><th>strand</th><th>quantity</th><th>fit</th><th>residuals at the cells</th><th>chi² / dof</th></tr>{fits}</table>
 <p>Idlers' bearings and seals (not in the cells): CEMA's K_x, {c['idler_bearings_N_per_m']['carrying']:.2f} N/m carrying,
 {c['idler_bearings_N_per_m']['return']:.2f} N/m return.</p>
-<h2>Cells</h2><table><tr><th>tension [kN]</th><th>run folder</th></tr>{cells}</table><p>{e(c['cell_identity'])}.</p>
+<h2>Cells</h2><table><tr><th>tension [kN]</th><th>bulk carried [kg/m]</th><th>converged</th><th>run folder</th></tr>{cells}</table><p>{e(c['cell_identity'])}.</p>
 </body></html>
 """

@@ -170,7 +170,11 @@ def run(r, route_dir: Path, d: Design, executor: str = "local", cores: int | Non
         if not sampled_c or _left(rng_c, sampled_c, margin):
             wanted = C.snapped(C.log_spaced(*rng_c, K), cells.held())
             sampled_c = sorted(set(sampled_c) | set(wanted))
-            cells.run(sampled_c, executor, cores)
+            try:
+                cells.run(sampled_c, executor, cores)
+            except UserError as exc:  # a cell's case refused before it ran (its pre-flight): say where on the route
+                at = "; ".join(f"{T / 1e3:g} kN at {_where(prof, T)}" for T in sampled_c)
+                raise UserError(f"{r.path}: a cell of the route was refused before it ran ({at}): {exc}") from None
             sums = cells.summaries(sampled_c)
             if executor == "slurm" and any(s.get("status") != "done" for s in sums.values()):
                 return Coupled(prof, np.zeros_like(prof.T), 0.0, {}, {}, kx, passes, pending=(
@@ -179,7 +183,7 @@ def run(r, route_dir: Path, d: Design, executor: str = "local", cores: int | Non
             C.not_done(r, sums, lambda T: _where(prof, T))
             for T, s in sums.items():
                 carry_values[T] = hook.carrying(s, idl["carry_pitch"])
-                cell_rows[T] = (s["_dir"], hook.load_per_metre(s))
+                cell_rows[T] = (s["_dir"], hook.load_per_metre(s), s.get("converged"))
         if not sampled_r or _left(rng_r, sampled_r, margin):
             # FE only, seconds a tension: sampled 10 % beyond the range each way, so that it is seldom left
             wanted = C.log_spaced(rng_r[0] / 1.1, rng_r[1] * 1.1, cfg["return_count"])

@@ -62,6 +62,7 @@ class Cells:
     folder: Path
     base: Path
     route_path: str
+    slurm: dict | None = None  # the study's [slurm] table (coupler/study/slurm.py KEYS)
 
     @property
     def study_toml(self) -> Path:
@@ -84,6 +85,8 @@ class Cells:
                 f"not this file)\n[study]\nname = \"{STUDY_NAME}\"\nbase = {json.dumps(base)}\n"
                 f"description = \"coupled cells at the route's tensions\"\n[axes]\n"
                 f"\"{TENSION_KEY}\" = [{', '.join(repr(T) for T in all_T)}]\n")
+        if self.slurm:
+            text += "[slurm]\n" + "".join(f"{k} = {json.dumps(v)}\n" for k, v in self.slurm.items())
         if not self.study_toml.is_file() or self.study_toml.read_text() != text:
             self.study_toml.write_text(text)
 

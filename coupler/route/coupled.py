@@ -157,7 +157,8 @@ def run(r, route_dir: Path, d: Design, executor: str = "local", cores: int | Non
     cfg, m, idl = r["cells"], d.masses, r["idlers"]
     case_dir, case, hook = C.base_case(r, route_dir)
     C.check_same_conveyor(r, case, hook, m)
-    cells = C.Cells(Path(folder) if folder else (route_dir / cfg["folder"]).resolve(), case_dir, r.path)
+    slurm = {k[len("slurm_"):]: v for k, v in cfg.items() if k.startswith("slurm_") and v is not None}
+    cells = C.Cells(Path(folder) if folder else (route_dir / cfg["folder"]).resolve(), case_dir, r.path, slurm)
     x_load, K, margin = r["loading"]["position"], cfg["count"], cfg["range_margin"]
     D = idl["roll_diameter"]
     kx = (cema.classic(m.q_B, m.q_G, idl["carry_pitch"], 1.0, D).idler_friction_N_per_m,

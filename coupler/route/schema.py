@@ -150,6 +150,13 @@ CELLS = Section("The coupled cells along the route (coupler/route/coupled.py): t
                   "case text is read, not rerun", default="results/cells"),
     "max_passes": Key(int, "passes at most: each resamples where the coupled tension range left the sampled one",
                       default=4, min=1, max=10),
+    "slurm_partition": Key(str, "with --executor slurm: the cells' partition (the study's slurm.partition)",
+                           default=None),
+    "slurm_account": Key(str, "with --executor slurm: the account to charge (slurm.account)", default=None),
+    "slurm_time": Key(str, "with --executor slurm: the time of one cell, e.g. '00:30:00' (slurm.time; none: the "
+                      "study's estimate)", default=None),
+    "slurm_max_running": Key(int, "with --executor slurm: cells at most at once (slurm.max_running)", default=None,
+                             min=1, max=10000),
     "range_margin": Key(float, "how far (relative) the coupled tension range may leave the sampled one before it "
                         "is resampled (the fit's a + b/T extrapolates so far)", default=0.02, min=0.0, max=0.5),
 }, required=False)

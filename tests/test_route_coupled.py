@@ -197,6 +197,9 @@ def test_cells_errors_name_the_route_file_and_the_key(tmp_path):
     with pytest.raises(CaseError) as err:
         check_same_conveyor(r, case, hook, design(r).masses)
     assert err.value.key == "cells.base" and "belt.speed = 2, the route 2.5" in str(err.value)
+    with pytest.raises(CaseError) as err:  # fewer than three cells leave no residual to judge a + b/T by
+        _route(tmp_path / "c", ("count = 3 ", "count = 2 "))
+    assert err.value.key == "cells.count" and "route.toml" in str(err.value)
 
 
 def test_a_cell_that_did_not_finish_stops_the_route_where_it_stands(tmp_path, monkeypatch):
@@ -227,3 +230,36 @@ def test_cells_submitted_to_slurm_are_read_on_the_next_call(tmp_path, monkeypatc
     done["now"] = True
     c = coupled.run(r, d_, design(r), executor="slurm", folder=tmp_path / "cells")
     assert not c.pending and c.converged
+
+
+def test_coupler_route_writes_the_coupled_answer_beside_the_design_code(tmp_path, monkeypatch, capsys):
+    """route.csv's coupled columns with their SEs at every node, summary.json's coupled block (drive force
+    and power ± SE beside DIN's and CEMA's, the fits, the cells, their identity), route.png and route.html,
+    from fake cells (no engine; the real run: docs/route.md)."""
+    import csv
+
+    from coupler.route import command
+
+    d_, r = _route(tmp_path)
+    _fake_cells(monkeypatch, lambda T: 8.8 + 6.5e4 / T)
+    assert command.main([str(d_), "--cells", str(tmp_path / "cells")]) == 0
+    out = d_ / "results"
+    s = json.loads((out / "summary.json").read_text())
+    c = s["coupled"]
+    v = s["speed_m_per_s"]
+    assert c["power_at_drive_pulley_W"] == pytest.approx(c["peripheral_force_N"] * v, rel=1e-12)
+    assert c["peripheral_force_se_N"] > 0 and c["beside"]["din22101_f"]["peripheral_force_N"] == \
+        s["din22101"]["peripheral_force_N"]
+    assert set(c["fits"]["carrying"]) == set(FakeHook.names) and len(c["cells"]) == 3 and c["converged"]
+    assert "belt.tension" in c["cell_identity"] and c["sag_limit_passed"] == []
+    with open(out / "route.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    loaded = [x for x in rows if x["strand"] == "carrying"]
+    assert all(x["tension coupled [N]"] and x["main resistance coupled se [N/m]"] for x in loaded)
+    # the fake's sag is the string's q a/(8T), which a + b/T fits exactly: the coupled sag column follows it
+    # at each node's tension, to the CSV's six figures
+    for x in loaded[::10]:
+        T = float(x["tension coupled [N]"])
+        assert float(x["sag ratio coupled [-]"]) == pytest.approx(1220.0 / (8 * T), rel=1e-5)
+    assert (out / "route.png").stat().st_size > 1000 and "coupled cells" in (out / "route.html").read_text()
+    assert "F_U" in capsys.readouterr().out

@@ -113,7 +113,7 @@ def _fake_cells(monkeypatch, R):
     monkeypatch.setattr(C.Cells, "held", lambda self: sorted({T for Ts in ran for T in Ts}))
     monkeypatch.setattr(C.Cells, "summaries", lambda self, Ts: {T: {"status": "done", "T": T, "_dir": "x"}
                                                                 for T in Ts})
-    monkeypatch.setattr(C, "return_strand", lambda folder, cd, case, h, pitch, Ts: {
+    monkeypatch.setattr(C, "return_strand", lambda folder, case, h, pitch, Ts: {
         T: v for T, v in zip(Ts, h.return_strand(case, pitch, Ts))})
     return ran
 
@@ -146,10 +146,13 @@ def _done_cell(run, summary):
     (run.results / "summary.json").write_text(json.dumps(summary))
 
 
-def test_a_cell_done_for_the_same_case_text_is_read_not_rerun(tmp_path, capfd):
-    """The cells' identity is the run's whole case text: a folder whose results were made from it is done
-    (read, the study runs nothing: no engine starts here); another base case makes it stale."""
-    from coupler.run.launch import DONE, STALE, state
+def test_a_cell_done_for_the_same_case_is_read_not_rerun_wherever_its_case_lives(tmp_path, capfd):
+    """The cells' identity is the base case's keys and the tension: a study folder per base content, the
+    run texts independent of where the route's cell case lives. A folder whose results were made from its
+    run's text is done (read: the study runs nothing, no engine starts here), for this cell case and for a
+    copy elsewhere with other comments and description; a changed key is another study (nothing of the
+    first is overwritten or made stale)."""
+    from coupler.run.launch import DONE, state
     from coupler.study import runs as R
     from coupler.study.spec import load_study
 
@@ -163,9 +166,21 @@ def test_a_cell_done_for_the_same_case_text_is_read_not_rerun(tmp_path, capfd):
     err = capfd.readouterr().err
     assert "tension_15300: done, skipped" in err and "nothing to run" in err
     assert set(cells.summaries([15300.0])) == {15300.0}
-    (base / "case.toml").write_text((base / "case.toml").read_text().replace("friction = 0.6 ", "friction = 0.7 ", 1))
-    runs = R.prepare(load_study(cells.folder), write=False)
-    assert {state(r) for r in runs} == {STALE} and DONE != STALE
+    text = (base / "case.toml").read_text()
+    other = tmp_path / "elsewhere" / "my_cell"
+    other.mkdir(parents=True)
+    (other / "case.toml").write_text("# another route's copy\n" + text.replace(
+        'description = "', 'description = "copied: ', 1).replace('name = "route_overland_cell"', 'name = "x"', 1))
+    again = C.Cells(tmp_path / "cells", other, "other/route.toml")
+    assert again.folder == cells.folder and again.held() == [15300.0, 26500.0]
+    again.write([15300.0])
+    assert {state(r) for r in R.prepare(load_study(again.folder), write=False)} == {DONE}
+    changed = tmp_path / "changed"
+    changed.mkdir()
+    (changed / "case.toml").write_text(text.replace("friction = 0.6 ", "friction = 0.7 ", 1))
+    third = C.Cells(tmp_path / "cells", changed, "route.toml")
+    assert third.folder != cells.folder and third.held() == []
+    assert {state(r) for r in R.prepare(load_study(cells.folder), write=False)} == {DONE}
 
 
 def test_the_return_strand_by_the_fe_belt_alone():

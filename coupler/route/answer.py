@@ -212,9 +212,10 @@ def coupled_summary(d: Design, c) -> dict:
         "cells": [{"tension_N": T, "folder": folder, "load_kg_per_m": q, "converged": ok} for T, folder, q, ok in c.cells],
         "cells_not_converged_N": [T for T, _, _, ok in c.cells if ok is False],
         "passes": c.passes, "converged": c.converged, "stopped_because": c.why,
-        "cell_identity": "a cell is its whole case text: the [cells] base case (belt, section, shell model, idlers, "
-                         "bulk, speed, DEM and coupling settings, seed) with belt.tension; one already done for "
-                         "that text is read, not rerun",
+        "cell_identity": "a cell is every key of the [cells] base case (belt, section, shell model, idlers, bulk, "
+                         "speed, DEM and coupling settings, seed; not its name, description or comments) with "
+                         "belt.tension: one study per base content in the cells' folder, and a cell done there "
+                         "is read, not rerun, by any route naming that folder",
     }
 
 

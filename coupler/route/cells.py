@@ -1,25 +1,29 @@
 """The route's cells: the carrying strand's coupled cells as one study (coupler/study/: the local pool or
 a Slurm job array, resumable), the return strand's FE belt alone, and what is read instead of rerun.
 
-A cell's identity is its whole case text: the base case of [cells] (belt, its section and shell
-model, idlers, bulk, speed, the DEM and coupling settings, seeds) with belt.tension set. The study
-writes each run's case.toml and calls a run done only when its results were made from that very
-text (coupler/run/launch.py state), so a cell already run in the cells' folder at the same tension
-for the same case is read, not rerun; any change of the base case reruns it (stale). A wanted
-tension within SNAP of a cell the folder already holds is served by that cell: on a fit of
-a + b/T a point 1 % away says the same, and a rerun would cost minutes. Tensions are rounded to
-three significant figures, so that the names of the runs (tension_15300) stay stable from one
-route's pass to the next. The return strand (FE only, seconds per tension) is kept in
-FOLDER/return_strand.json under the same identity: the case text, the return pitch, the tension.
+A cell's identity is its case's content and its tension: every key of the [cells] base case (belt,
+its section and shell model, idlers, bulk, speed, the DEM and coupling settings, seeds; not its
+name, description or comments) with belt.tension set. The cells' folder holds one study per base
+content, FOLDER/cell-<first 12 hex digits of its SHA-256>/, with a copy of the base case in base/
+(conveyor cases name no file relative to themselves), so the run texts the study writes do not
+depend on where the route or its cell case live. The study calls a run done only when its results
+were made from that very text (coupler/run/launch.py state): a cell already run at the same tension
+for the same content is read, not rerun, by this route or any other that names the same folder; a
+changed key gives another study folder (nothing is overwritten). A wanted tension within SNAP of a
+cell the study already holds is served by that cell: on a fit of a + b/T a point 1 % away says the
+same, and a rerun would cost minutes. Tensions are rounded to three significant figures, so that
+the names of the runs (tension_15300) stay stable from one route's pass to the next. The return
+strand (FE only, seconds per tension) is kept in that folder's return_strand.json by its pitch and
+tension.
 """
 from __future__ import annotations
 
 import hashlib
 import json
 import math
-import os
 import sys
-from dataclasses import dataclass
+import tomllib
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -56,13 +60,27 @@ def snapped(wanted, held) -> list[float]:
     return sorted(out)
 
 
+def identity(case_dir: Path) -> str:
+    """'cell-' and 12 hex digits of the SHA-256 of the base case's keys (not its name, description or
+    comments): the folder of its study."""
+    data = tomllib.loads((Path(case_dir) / "case.toml").read_text(encoding="utf-8"))
+    data.get("case", {}).pop("name", None)
+    data.get("case", {}).pop("description", None)
+    return "cell-" + hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:12]
+
+
 @dataclass
 class Cells:
-    """The cells' study folder and the carrying cell's base case (``base``, a case folder)."""
-    folder: Path
+    """The cells' folder ``root`` (route.toml's cells.folder) and the carrying cell's base case (``base``, a
+    case folder); ``folder`` is the study of that base's content in it."""
+    root: Path
     base: Path
     route_path: str
     slurm: dict | None = None  # the study's [slurm] table (coupler/study/slurm.py KEYS)
+    folder: Path = field(init=False)
+
+    def __post_init__(self):
+        self.folder = Path(self.root) / identity(self.base)
 
     @property
     def study_toml(self) -> Path:
@@ -79,10 +97,13 @@ class Cells:
     def write(self, tensions) -> None:
         """study.toml with every tension held and wanted (a run once listed stays: its folder is its record)."""
         all_T = sorted(set(self.held()) | set(map(float, tensions)))
-        base = os.path.relpath(self.base, self.folder)
-        self.folder.mkdir(parents=True, exist_ok=True)
-        text = (f"# The carrying strand's cells of {self.route_path} (written by coupler route: edit the route, "
-                f"not this file)\n[study]\nname = \"{STUDY_NAME}\"\nbase = {json.dumps(base)}\n"
+        copy = self.folder / "base" / "case.toml"
+        if not copy.is_file():  # the first writer's text: the same keys, whatever its comments say
+            copy.parent.mkdir(parents=True, exist_ok=True)
+            copy.write_text((self.base / "case.toml").read_text(encoding="utf-8"), encoding="utf-8")
+        text = (f"# The carrying strand's cells of the base case {self.base} (written by coupler route for "
+                f"{self.route_path}; edit the route, not this file)\n[study]\nname = \"{STUDY_NAME}\"\n"
+                f"base = \"base\"\n"
                 f"description = \"coupled cells at the route's tensions\"\n[axes]\n"
                 f"\"{TENSION_KEY}\" = [{', '.join(repr(T) for T in all_T)}]\n")
         if self.slurm:
@@ -148,22 +169,18 @@ def check_same_conveyor(route, case, hook, masses) -> None:
                         "idlers, bulk and speed as in route.toml)", "another conveyor: " + "; ".join(bad))
 
 
-def _case_text(case_dir: Path) -> str:
-    return (case_dir / "case.toml").read_text(encoding="utf-8")
-
-
-def return_strand(folder: Path, case_dir: Path, case, hook, pitch: float, tensions) -> dict:
-    """{T: {name: (value, se)}} of the FE belt alone on the return idlers, read from FOLDER/return_strand.json
-    where the same case text, pitch and tension were solved before, else solved and kept there."""
+def return_strand(folder: Path, case, hook, pitch: float, tensions) -> dict:
+    """{T: {name: (value, se)}} of the FE belt alone on the return idlers, read from return_strand.json of
+    the base content's ``folder`` where the same pitch and tension were solved before, else solved and
+    kept there."""
     path = folder / RETURN_FILE
     try:
         kept = json.loads(path.read_text())
     except (OSError, ValueError):
         kept = {}
-    text = _case_text(case_dir)
 
     def key(T):
-        return hashlib.sha256(f"{text}\npitch={pitch!r}\ntension={T!r}".encode()).hexdigest()[:20]
+        return f"pitch={pitch!r} tension={T!r}"
     todo = [T for T in tensions if key(T) not in kept]
     if todo:
         print(f"return strand: the FE belt alone at {', '.join(f'{T / 1e3:g}' for T in todo)} kN "

@@ -189,7 +189,7 @@ def run(r, route_dir: Path, d: Design, executor: str = "local", cores: int | Non
             # FE only, seconds a tension: sampled 10 % beyond the range each way, so that it is seldom left
             wanted = C.log_spaced(rng_r[0] / 1.1, rng_r[1] * 1.1, cfg["return_count"])
             sampled_r = sorted(set(sampled_r) | set(wanted))
-            ret_values.update(C.return_strand(cells.folder, case_dir, case, hook, idl["return_pitch"], sampled_r))
+            ret_values.update(C.return_strand(cells.folder, case, hook, idl["return_pitch"], sampled_r))
         carry, ret = _fits(hook.names, carry_values), _fits(hook.names, ret_values)
         prof, T_se, F_se = answer(r, d, carry, ret, kx)
         F = prof.peripheral_force

@@ -105,6 +105,18 @@ def answer(tmp_path, kind, changes: dict, base_text=None):
     return code, err.getvalue().strip()
 
 
+def refused_answer(tmp_path, base_text, changes, key, *words) -> str:
+    """`coupler check` of ``base_text`` with ``changes`` refuses with one paragraph naming ``key``, what is
+    allowed and each of ``words``; the message."""
+    code, msg = answer(tmp_path, None, changes, base_text=base_text)
+    assert code == 2, msg
+    assert msg.startswith("error:") and "\n" not in msg and "Traceback" not in msg, msg
+    assert f"key '{key}'" in msg and "Allowed:" in msg, msg
+    for w in words:
+        assert w in msg, (w, msg)
+    return msg
+
+
 def test_every_number_key_has_an_upper_bound():
     """Stated in `coupler keys` (Key.allowed); a seed's bound is LIGGGHTS' int, checked with its primality."""
     unbounded = [f"{kind}: {sec}.{k}" for kind, sec, k, key in NUMBER_KEYS if key.max is None

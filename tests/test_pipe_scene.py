@@ -11,7 +11,7 @@ from conftest import ROOT
 from coupler.cli import main
 from coupler.scenes.pipe import dem, schema
 from coupler.case.case import sections
-from test_hostile_inputs import HOSTILE, answer
+from test_hostile_inputs import HOSTILE, answer, refused_answer
 
 QUICK = ROOT / "cases" / "pipe_quick"
 
@@ -22,13 +22,7 @@ def check(tmp_path, changes: dict):
 
 
 def refused(tmp_path, changes, key, *words):
-    code, msg = check(tmp_path, changes)
-    assert code == 2, msg
-    assert msg.startswith("error:") and "\n" not in msg and "Traceback" not in msg, msg
-    assert f"key '{key}'" in msg and "Allowed:" in msg, msg
-    for w in words:
-        assert w in msg, (w, msg)
-    return msg
+    return refused_answer(tmp_path, (QUICK / "case.toml").read_text(), changes, key, *words)
 
 
 def test_the_quick_and_full_cases_pass_check(tmp_path):

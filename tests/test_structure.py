@@ -410,7 +410,9 @@ def test_generic_rooms_name_no_scene_output_or_key():
     figures, sag_history_key, bed_outputs, study_outputs, spill_advice ...)."""
     words, keys = scene_words(), scene_only_keys()
     assert {"Fr1a", "sag_max", "sag_mid", "bearing_loads", "deflection_quad9"} <= words
-    assert "bulk.cross_section" in keys and "dem.timestep" not in keys and "belt.tension" not in keys
+    # the conveyor's own key; the conveyor's and the pouch's bulk.cross_section, and every belt's tension, are shared
+    assert "belt.shell_model" in keys and "bulk.cross_section" not in keys and "dem.timestep" not in keys \
+        and "belt.tension" not in keys
     bad, waiting = [], set()
     for path in sorted(ROOT.rglob("*.py")):
         rel = path.relative_to(ROOT).as_posix()

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
-_MODULES = ("plate_validation", "conveyor", "rig", "pipe")
+_MODULES = ("plate_validation", "conveyor", "rig", "pipe", "pouch")
 
 
 @dataclass(frozen=True)
@@ -142,6 +142,15 @@ class Scene:
     spill_advice: str = "Make the load smaller or pour it narrower."
     load_key: str | None = None
     route_cell: RouteCell | None = None  # a route's cell of this scene (coupler/route/); None: no route's cell
+
+
+def deferred(module: str, name: str) -> Callable:
+    """A plug-in's hook ``name`` of its ``module`` (dotted, absolute), imported when it is first called: a
+    plug-in's run, FE model, report and picture need the engines' side, which listing the scenes does not."""
+    def hook(*args, **kwargs):
+        return getattr(importlib.import_module(module), name)(*args, **kwargs)
+    hook.__name__ = name
+    return hook
 
 
 def registry() -> dict[str, Scene]:

@@ -325,3 +325,4 @@ def nodal_forces(dem, mesh, fac, ff, method, d, timers):
         cs = dem.average_contacts(d["average_time"], d["sample_interval"])
     return transfer.nodal_forces(mesh, fac, method="contact",
                                  contacts=transfer.Contacts(cs.facet, cs.point, cs.force))
+

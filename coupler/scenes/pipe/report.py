@@ -12,8 +12,9 @@ import numpy as np
 
 from adapters.interfaces import G
 
-from ...reports.outputs import HistoryPlot, LinePlot, ParticleField, ShellField, StructureField, Table, Text, WallField
+from ...reports.outputs import HistoryPlot, LinePlot, Table, Text
 from .. import Picture
+from ..poured_bed import shell_files
 from . import dem as pipe_dem
 from .mesh import mesh_of, roll_nodes, twist_hold
 
@@ -180,14 +181,7 @@ def report(case, summary, pm, model, res, empty, parts, unc) -> list:
     if case["output"]["plots"]:
         files += [roll_plot("roll_forces.png", pm, summary["empty"], loaded, summary["metrics"]["roll_contact_se_N"]),
                   HistoryPlot("convergence.png", res.history, "sag_mid_m", "mid-span sag [mm]")]
-    F = res.nodal_forces
-    files.append(Table("nodal_forces.csv", {"x": pm.mesh.nodes[:, 0], "y": pm.mesh.nodes[:, 1], "z": pm.mesh.nodes[:, 2],
-                                            "Fx": F[:, 0], "Fy": F[:, 1], "Fz": F[:, 2]},
-                       {"x": "m", "y": "m", "z": "m", "Fx": "N", "Fy": "N", "Fz": "N"}))
-    if case["output"]["vtk"]:
-        files += [StructureField("belt.xdmf", model, sol), ShellField("belt.vtu", pm.mesh, sol.u),
-                  WallField("belt_traction.vtu", res.facets, res.facet_forces.mean), ParticleField("particles.vtu", parts)]
-    return files
+    return files + shell_files(case, pm.mesh, model, res, parts)
 
 
 def roll_table(file, metrics, angle) -> Table:

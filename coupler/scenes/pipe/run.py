@@ -15,18 +15,13 @@ from pathlib import Path
 
 import numpy as np
 
-from adapters.interfaces import Support, Tie, cylinder_forming_curvature, rayleigh_time
+from adapters.interfaces import Support, Tie, cylinder_forming_curvature
 
 from ...case import belt_section
 from ...case.data import derived
-from ...coupling.fixed_point import FixedPointLoop
-from ...progress import Progress
 from ...reports import results
-from ...run import dem_timing
-from ...run.timing import Timers
-from ...statistics import uncertainty
-from ..common import (SceneCheckpoints, ShellWallProblem, close_dem, history_reporter, loop_settings, make_structure,
-                      record_loop, settled_dem)
+from .. import poured_bed
+from ..common import ShellWallProblem, make_structure
 from . import dem as pipe_dem
 from . import report as pipe_report
 from .mesh import mesh_of, next_row, roll_nodes, twist_hold
@@ -110,19 +105,11 @@ DEM_STARTED = ("particles_inserted", "particles_at_start", "fill_ratio_inserted"
 
 def run(case, out: Path, summary: dict, quiet: bool = False, resume: dict | None = None) -> None:
     """``resume``: a checkpoint (coupler/run/checkpoint.py) to continue from instead of pouring."""
-    b, p, m, d, cp = case["belt"], case["pipe"], case["bulk"], case["dem"], case["coupling"]
+    b, p, m, d = case["belt"], case["pipe"], case["bulk"], case["dem"]
     r = m["radius"]
-    timers = Timers()
     n_part = pipe_dem.particle_count(case)
     scene = pipe_dem.dem_scene(case, n_part)
-    # A moving bed: its kinetic energy must be steady too.
-    settings = loop_settings(case, r, self_weight=True, surface_velocity=(b["speed"], 0.0, 0.0),
-                             steady_signals=("load", "kinetic_energy"))
-    prog = Progress(d["settle_time"] + d["accelerate_time"] + settings.work(), quiet=quiet)
-    t_r = rayleigh_time(r, m["density"], m["youngs_modulus"], m["poisson_ratio"])
-    summary["dem"] = {"timestep_s": d["timestep"], "rayleigh_time_s": t_r, "timestep_over_rayleigh": d["timestep"] / t_r,
-                      "particles_requested": n_part, "periodic_length_m": pipe_dem.period(case),
-                      "fill_passes": d["fill_passes"], "fill_pass_time_s": scene.fill_pass_time}
+    timers, settings, prog, summary["dem"], t_r = poured_bed.start(case, scene, n_part, pipe_dem.period(case), quiet)
     prog.say(f"{case['case']['name']}: pipe D = {1e3 * p['diameter']:g} mm, {p['spans']} spans of {p['pitch']:g} m, "
              f"{n_part} particles of r = {1e3 * r:g} mm ({100 * m['fill_ratio']:g} % filled), "
              f"dt = {100 * d['timestep'] / t_r:.1f} % of the Rayleigh time")
@@ -147,52 +134,16 @@ def run(case, out: Path, summary: dict, quiet: bool = False, resume: dict | None
     with timers.phase("io"):
         wall0 = problem.wall(None, "the undeformed tube")
     summary["fe"]["facets"] = len(wall0.vertices)
-    on_iteration = history_reporter(summary, out, timers, prog)
 
-    warnings = summary.setdefault("warnings", [])
-    ckpt = SceneCheckpoints(case, out, timers, resume)
-    if resume is None:
-        dem, facets = settled_dem(case, problem, scene, out, prog, timers, wall0), wall0
-    else:
-        dem, facets = ckpt.resumed_dem(case, problem, scene, out, prog, wall0, settings.surface_velocity)
-    try:
-        if resume is None:
-            with timers.phase("dem"):
-                prog.begin("belt start", d["accelerate_time"])
-                dem.set_wall(wall0, surface_velocity=settings.surface_velocity, relax=d["accelerate_time"],
-                             label="belt start")
-                prog.end()
-            inserted = dem.inserted
-            summary["dem"].update({"particles_inserted": inserted, "particles_at_start": dem.atoms,
-                                   "fill_ratio_inserted": pipe_dem.fill_ratio_of(case, inserted)})
-            if inserted < 0.99 * n_part:
-                warnings.append(f"the DEM inserted only {inserted} of {n_part} particles in {d['fill_passes']} pours: the "
-                                f"pipe is {100 * summary['dem']['fill_ratio_inserted']:.0f} % filled, not "
-                                f"{100 * m['fill_ratio']:g} % (more dem.fill_passes, or a bulk.bulk_density these "
-                                "particles can pack to)")
-                prog.say("WARNING: " + warnings[-1])
-        else:
-            summary["dem"].update(ckpt.scene["dem_summary"])
-        loop = FixedPointLoop(problem, dem, model, settings, timers, prog, on_iteration=on_iteration,
-                              lost_reference=summary["dem"]["particles_at_start"],
-                              on_checkpoint=ckpt.saver(dem, lambda: {"dem_summary": {
-                                  k: summary["dem"][k] for k in DEM_STARTED}}))
-        res = loop.run(facets, resume=ckpt.state)
-        with timers.phase("io"):
-            parts = dem.particles("final")
-    finally:
-        close_dem(dem, timers)
-        dem_timing.record(dem, summary, prog)
-    record_loop(summary, res, cp["mode"])
-    summary["dem"]["wall_seam_closed_m"] = problem.seam_closed_m
-    # Error bars: every force sample of the last window through the same chain as the mean.
-    with timers.phase("fe"):
-        series = uncertainty.per_sample(problem, model, res.facet_forces, res.facets, True,
-                                        lambda sol: pipe_report.flat(pipe_report.outputs(pm, sol)))
-    unc = uncertainty.standard_errors(series)
-    for w in res.warnings:
-        warnings.append(w)
-        prog.say("WARNING: " + w)
+    def shortfall(inserted):
+        return (f"the DEM inserted only {inserted} of {n_part} particles in {d['fill_passes']} pours: the pipe is "
+                f"{100 * pipe_dem.fill_ratio_of(case, inserted):.0f} % filled, not {100 * m['fill_ratio']:g} % (more "
+                "dem.fill_passes, or a bulk.bulk_density these particles can pack to)")
+
+    res, parts, unc = poured_bed.couple(
+        case, out, summary, problem, scene, model, timers, settings, prog, wall0, n_part,
+        inserted=lambda n: {"fill_ratio_inserted": pipe_dem.fill_ratio_of(case, n)}, shortfall=shortfall,
+        started=DEM_STARTED, flat=lambda sol: pipe_report.flat(pipe_report.outputs(pm, sol)), resume=resume)
     with timers.phase("io"):
         results.write(out, pipe_report.report(case, summary, pm, model, res, empty, parts, unc))
     summary["wall_time_s"] = timers.report()

@@ -62,6 +62,21 @@ def test_the_formed_belt_pushes_its_edges_apart_as_a_flat_belt_would(fe_pouch):
     assert np.abs(R.sum(axis=0)).max() < 1e-8 * np.abs(R).max()
 
 
+def test_an_edge_force_outside_its_roller_pair_is_refused(fe_pouch):
+    """The pouch's edge limit: a pair whose roller would pull lets the edge slip out (a narrow cone of 5 deg
+    about the reference edge force, where the belt's bending turns the FE's edge force by more)."""
+    from coupler.errors import StabilityError
+    from coupler.scenes.pouch.report import outputs
+    from coupler.scenes.pouch.run import slipping_out
+
+    case, pm, model, F = fe_pouch
+    o = outputs(case, pm, model.solve(F, self_weight=True))
+    slipping_out(case, o, "the FE belt")  # 45 deg: every roller pushes
+    narrow = case.replace(pouch={"roller_angle_deg": 5.0})
+    with pytest.raises(StabilityError, match="slip out of its rollers.*pouch.roller_angle_deg"):
+        slipping_out(narrow, outputs(narrow, pm, model.solve(F, self_weight=True)), "the FE belt")
+
+
 def test_the_belt_under_the_closed_form_pressure_carries_it_on_its_edges(fe_pouch):
     """The FE alone under the closed form's bulk pressure and its own weight: the edges carry both to
     round-off (dead loads), the four edges of a station alike by symmetry (1e-6 of their force), and the
@@ -111,8 +126,14 @@ def test_the_pouch_carries_belt_and_bulk_on_its_edge_rollers(quick_pouch):
     # every roller pushes, each with its standard error from the window's samples
     assert all(v > 0.0 for v in m["roller_N"].values()) and not m["rollers_pulling"]
     assert all(m["roller_se_N"][k] is not None and m["roller_se_N"][k] > 0.0 for k in m["roller_N"])
-    # the pouch hangs deeper between the stations than at them
+    # a symmetric pouch: the two edges of each station carry alike within max(3 %, 3 SE)
+    for k, v in m["symmetry"].items():
+        station = m["vertical_edge_load_per_pitch_N"] / 2
+        assert abs(v["difference_N"]) <= max(0.03 * station, 3 * v["difference_se_N"]), (k, v)
+    # the pouch hangs deeper between the stations than at them; its shape is written across at both
     assert m["depth_mid_m"] > m["depth_station_m"] > 0.0 and m["sag_mid_m"] > 0.0
+    head = (out / "cross_section.csv").read_text().splitlines()[0]
+    assert head.startswith("s [m],y_station [m],z_station [m],y_mid [m],z_mid [m]")
     # the force across peaks next to a station's rollers, which hold each edge over pouch.roller_length only
     mf = m["membrane_forces"]
     assert mf["n22_max_N_per_m"] > mf["n22_mid_span_max_N_per_m"] > 0.0, mf
@@ -120,3 +141,26 @@ def test_the_pouch_carries_belt_and_bulk_on_its_edge_rollers(quick_pouch):
     assert head == "station,side,roller,closed_form_load [N],loaded [N],loaded_se [N]"
     for f in ("pouch.txt", "summary.json", "nodal_forces.csv", "report.html"):
         assert (out / f).is_file(), f
+
+
+def test_auto_fidelity_chooses_the_pouchs_run_control(tmp_path):
+    """fidelity = 'auto' on the quick pouch without its run-control keys: `coupler check` chooses them by the
+    poured-bed rules (coupler/scenes/poured_bed.py), the pours a fall into the pouch apart, two beds to start."""
+    import contextlib
+    import io
+    import re
+
+    from coupler.cli import main
+
+    drop = ("timestep", "settle_time", "average_time", "sample_interval", "max_jump", "relax_time", "accelerate_time",
+            "max_iterations", "mode")
+    text = (QUICK / "case.toml").read_text().replace('fidelity = "fixed"', 'fidelity = "auto"')
+    (tmp_path / "case.toml").write_text("\n".join(line for line in text.splitlines()
+                                                  if not re.match(rf"^({'|'.join(drop)}) =", line)))
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(out):
+        assert main(["check", str(tmp_path)]) == 0, out.getvalue()
+    said = out.getvalue()
+    assert re.search(r"dem\.settle_time = [\d.]+ chosen: 3 pours [\d.]+ s apart \(1\.5 x the fall [\d.]+ s into the pouch\)",
+                     said), said
+    assert "dem.beds = 2 chosen" in said and "coupling.mode = 'two-way' chosen" in said

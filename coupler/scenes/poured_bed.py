@@ -17,6 +17,9 @@ from ..run import dem_timing
 from ..run.timing import Timers
 from ..statistics import uncertainty
 from .common import SceneCheckpoints, close_dem, history_reporter, loop_settings, record_loop, settled_dem
+from .conveyor_fidelity import MAX_ITERATIONS, independent_beds, timestep_and_swaps, windows
+
+SAMPLES_PER_WINDOW = 10  # each sample one FE solve for the error bars (a contact or Newton solve, not a cheap one)
 
 
 def start(case, scene, n_particles: int, period: float, quiet: bool = False):
@@ -92,3 +95,24 @@ def shell_files(case, mesh, model, res, parts) -> list:
         files += [StructureField("belt.xdmf", model, res.solution), ShellField("belt.vtu", mesh, res.solution.u),
                   WallField("belt_traction.vtu", res.facets, res.facet_forces.mean), ParticleField("particles.vtu", parts)]
     return files
+
+
+def choose(ch, case, pass_time: float, period: float, fall: str, outputs: str, two_way: str) -> None:
+    """What case.fidelity = 'auto' chooses for such a scene: the conveyor's measured rules of the DEM bed
+    (coupler/scenes/conveyor_fidelity.py: the time step, the swaps, the windows from one transit of the
+    periodic cell, independent beds until ``outputs`` meet the target error), the pours ``pass_time`` [s]
+    apart (1.5 x the ``fall``), then twice that fall to settle, ten samples a window, two-way coupling
+    (``two_way``: why) and room for the noise's iterations."""
+    b, m, d = case["belt"], case["bulk"], case["dem"]
+    dt = timestep_and_swaps(ch, case, m["radius"])
+    t_fall = pass_time / 1.5
+    ch.set("dem.settle_time", round(d["fill_passes"] * pass_time + 2.0 * t_fall, 2),
+           f"{d['fill_passes']} pours {pass_time:.2f} s apart (1.5 x the fall {t_fall:.2f} s {fall}), then twice that "
+           "fall to settle; the steady-state test discards windows still in the transient")
+    v = b["speed"]
+    windows(ch, case, dt, period / v if v > 0 else None, SAMPLES_PER_WINDOW, outputs)
+    independent_beds(ch, case, outputs)
+    ch.set("coupling.mode", "two-way", two_way)
+    ch.set("coupling.max_iterations", MAX_ITERATIONS,
+           "room for the iterations the noise drives (the conveyor's geometries needed 1-4); the loop ends as soon "
+           "as shape and load are steady within their noise")

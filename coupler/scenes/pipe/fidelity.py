@@ -12,26 +12,12 @@ case gives bulk.radius and pipe.element_size, pipe.n_circ).
 """
 from __future__ import annotations
 
-from ..conveyor_fidelity import MAX_ITERATIONS, independent_beds, timestep_and_swaps, windows
+from ..poured_bed import choose as choose_poured
 from .dem import pass_time, period
-
-SAMPLES_PER_WINDOW = 10
 
 
 def choose(path, case, ch) -> None:
-    b, m, d = case["belt"], case["bulk"], case["dem"]
-    dt = timestep_and_swaps(ch, case, m["radius"])
-    t_fall = pass_time(case) / 1.5  # the free fall across the pipe
-    settle = d["fill_passes"] * pass_time(case) + 2.0 * t_fall
-    ch.set("dem.settle_time", round(settle, 2),
-           f"{d['fill_passes']} pours {pass_time(case):.2f} s apart (1.5 x the fall {t_fall:.2f} s across the pipe), "
-           "then twice that fall to settle; the steady-state test discards windows still in the transient")
-    v = b["speed"]
-    windows(ch, case, dt, period(case) / v if v > 0 else None, SAMPLES_PER_WINDOW, "every roll force and the sag")
-    independent_beds(ch, case, "every roll force that is not zero within its error and the sag")
-    ch.set("coupling.mode", "two-way",
-           "the belt is the bulk's whole wall: the tube's ovality under the bulk moves the wall everywhere, and "
-           "no one-way range was measured for pipes")
-    ch.set("coupling.max_iterations", MAX_ITERATIONS,
-           "room for the iterations the noise drives (the conveyor's geometries needed 1-4); the loop ends as soon "
-           "as shape and load are steady within their noise")
+    choose_poured(ch, case, pass_time(case), period(case), "across the pipe",
+                  "every roll force that is not zero within its error and the sag",
+                  "the belt is the bulk's whole wall: the tube's ovality under the bulk moves the wall everywhere, and "
+                  "no one-way range was measured for pipes")

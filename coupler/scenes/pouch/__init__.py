@@ -17,6 +17,12 @@ from .. import BedOutputs, Scene, deferred
 from . import dem, schema
 
 
+def _choose(path, case, ch):
+    from .fidelity import choose
+
+    return choose(path, case, ch)
+
+
 def estimate(case) -> budget.Estimate:
     p, d, b = case["pouch"], case["dem"], case["belt"]
     sim, windows = budget.coupled_time(case, d["settle_time"] + d["accelerate_time"])
@@ -31,7 +37,7 @@ PLUGIN = Scene(kind="pouch_conveyor", doc="a pouch conveyor: the belt hung by it
                sections=schema.SECTIONS, run=deferred(RUN, "run"), check=schema.check,
                particles=lambda case: case["bulk"], budget=estimate, structure=deferred(RUN, "structure"),
                bed_pressure=dem.bed_pressure, transfer_keys=("bulk", "radius", "pouch"),
-               picture=deferred(REPORT, "picture"), seed_key=("bulk", "seed"), bed_files=deferred(REPORT, "bed_files"),
+               picture=deferred(REPORT, "picture"), choose=_choose, seed_key=("bulk", "seed"), bed_files=deferred(REPORT, "bed_files"),
                target_outputs=r"^(metrics\.roller_N\.s\d+_(left|right)_r\d|metrics\.depth_mid_m)$",
                study_outputs=deferred(REPORT, "study_outputs"), sag_history_key="sag_mid_m",
                bed_outputs=BedOutputs(combined=("metrics",), same_in_every_bed=("fe", "belt_section", "closed_form",

@@ -44,6 +44,15 @@ def _line(pm, s: float) -> np.ndarray:
     return idx[np.argsort(pm.mesh.nodes[idx, 0])]
 
 
+def section_at(pm, u, x: float) -> np.ndarray:
+    """(n, 3): the deformed mid-surface's cross-section nearest x, its nodes in order across (s)."""
+    X = pm.mesh.nodes
+    rows = np.unique(X[:, 0])
+    idx = np.flatnonzero(X[:, 0] == rows[np.argmin(np.abs(rows - x))])
+    idx = idx[np.argsort(pm.s[idx])]
+    return X[idx] + u[idx]
+
+
 def outputs(case, pm, sol) -> dict:
     """Everything the report reads of one solution (SI units; forces on the belt, per station)."""
     R, X = sol.reactions, pm.mesh.nodes
@@ -69,7 +78,9 @@ def outputs(case, pm, sol) -> dict:
     left, right = _line(pm, 0.0), _line(pm, pm.width)
     gap = float((X[at(right, pm.pitch / 2), 1] + sol.u[at(right, pm.pitch / 2), 1])
                 - (X[at(left, pm.pitch / 2), 1] + sol.u[at(left, pm.pitch / 2), 1]))
+    width = {w: float(np.ptp(section_at(pm, sol.u, x)[:, 1])) for w, x in (("station", 0.0), ("mid", pm.pitch / 2))}
     return {"roller_N": rollers, "edge_force_yz_N": edge, "vertical_N": vertical,
+            "width_station_m": width["station"], "width_mid_m": width["mid"],
             "sag_mid_m": z(b0) - z(bm), "depth_station_m": -z(b0), "depth_mid_m": -z(bm),
             "edge_spacing_mid_m": gap,
             "edge_drop_mid_m": -0.5 * (sol.u[at(left, pm.pitch / 2), 2] + sol.u[at(right, pm.pitch / 2), 2])}
@@ -79,7 +90,8 @@ def flat(o: dict) -> dict:
     """The scalar outputs (one per-sample series each)."""
     out = {f"roller_{k}_N": v for k, v in o["roller_N"].items()}
     out.update({f"vertical_{k}_N": v for k, v in o["vertical_N"].items()})
-    out.update({k: o[k] for k in ("sag_mid_m", "depth_station_m", "depth_mid_m", "edge_spacing_mid_m", "edge_drop_mid_m")})
+    out.update({k: o[k] for k in ("sag_mid_m", "depth_station_m", "depth_mid_m", "width_station_m", "width_mid_m",
+                                  "edge_spacing_mid_m", "edge_drop_mid_m")})
     return out
 
 
@@ -142,13 +154,16 @@ def report(case, summary, pm, model, res, parts, unc) -> list:
         "sag_mid_m": loaded["sag_mid_m"], "sag_mid_se_m": se.get("sag_mid_m"),
         "depth_station_m": loaded["depth_station_m"], "depth_station_se_m": se.get("depth_station_m"),
         "depth_mid_m": loaded["depth_mid_m"], "depth_mid_se_m": se.get("depth_mid_m"),
+        "width_station_m": loaded["width_station_m"], "width_mid_m": loaded["width_mid_m"],
+        "width_mid_se_m": se.get("width_mid_m"),
         "edge_spacing_mid_m": loaded["edge_spacing_mid_m"], "edge_spacing_mid_se_m": se.get("edge_spacing_mid_m"),
         "edge_drop_mid_m": loaded["edge_drop_mid_m"],
         "cross_section_carried_m2": pouch_dem.cross_section_of(case, n), "cross_section_asked_m2": m["cross_section"],
         "bulk_mass_per_metre_kg": n * m["density"] * pouch_dem.particle_volume(m) / pouch_dem.period(case),
         "membrane_forces": membrane(pm, mf),
     }
-    files = [roller_table("edge_rollers.csv", summary["metrics"]), Text("pouch.txt", text(case, summary))]
+    files = [roller_table("edge_rollers.csv", summary["metrics"]), Text("pouch.txt", text(case, summary)),
+             shape_table("cross_section.csv", pm, sol.u)]
     if case["output"]["plots"]:
         files.append(HistoryPlot("convergence.png", res.history, "sag_mid_m", "mid-span sag [mm]"))
     return files + shell_files(case, pm.mesh, model, res, parts)
@@ -180,6 +195,17 @@ def roller_table(file, metrics) -> Table:
                  {"closed_form_load": "N", "loaded": "N", "loaded_se": "N"})
 
 
+def shape_table(file, pm, u) -> Table:
+    """cross_section.csv: the pouch's shape across (s) at the station x = 0 and at mid-span x = pitch / 2, the
+    deformed mid-surface's y and z, beside the reference (the closed form's)."""
+    st, mid = section_at(pm, u, 0.0), section_at(pm, u, pm.pitch / 2)
+    ss = np.unique(pm.s)
+    y, z, _, _ = pm.reference.shape(ss)
+    return Table(file, {"s": ss, "y_station": st[:, 1], "z_station": st[:, 2], "y_mid": mid[:, 1], "z_mid": mid[:, 2],
+                        "y_reference": y, "z_reference": z},
+                 {k: "m" for k in ("s", "y_station", "z_station", "y_mid", "z_mid", "y_reference", "z_reference")})
+
+
 def bed_files(case, summary) -> list:
     """edge_rollers.csv and pouch.txt again from the combined summary of independent beds."""
     return [roller_table("edge_rollers.csv", summary["metrics"]), Text("pouch.txt", text(case, summary))]
@@ -205,7 +231,8 @@ def text(case, summary) -> str:
               f"{cf['edge_horizontal_per_station_N'][0]:.1f} N out, {cf['edge_vertical_per_station_N'][0]:.1f} N up; "
               f"depth {1e3 * cf['depth_m']:.1f} mm; tension across {cf['tension_edge_N_per_m'][0]:.1f} N/m at the edge",
               f"pouch depth: station {1e3 * mt['depth_station_m']:.2f} mm, mid-span {1e3 * mt['depth_mid_m']:.2f} mm"
-              f"{g(None if mt['depth_mid_se_m'] is None else 1e3 * mt['depth_mid_se_m'])}; sag between stations "
+              f"{g(None if mt['depth_mid_se_m'] is None else 1e3 * mt['depth_mid_se_m'])}; width station "
+              f"{1e3 * mt['width_station_m']:.1f} mm, mid-span {1e3 * mt['width_mid_m']:.1f} mm; sag between stations "
               f"{1e3 * mt['sag_mid_m']:.3f} mm; edges at mid-span {1e3 * mt['edge_spacing_mid_m']:.1f} mm apart, "
               f"{1e3 * mt['edge_drop_mid_m']:.2f} mm below the stations'",
               f"membrane force across (the design quantity): up to {mt['membrane_forces']['n22_max_N_per_m']:.1f} N/m at "

@@ -22,6 +22,7 @@ from adapters.interfaces import G, Support
 from ...baselines.hanging_belt import bulk_traction
 from ...case import belt_section
 from ...case.data import derived
+from ...errors import StabilityError
 from ...reports import results
 from .. import poured_bed
 from ..common import ShellWallProblem, make_structure
@@ -55,6 +56,20 @@ def build_model(case, workdir=None):
                            tension=b["tension"], axis=(1, 0, 0), width=b["width"], initial_curvature=k0,
                            initial_strain=forming_strain(sec, k0))
     return pm, model
+
+
+def slipping_out(case, o: dict, what: str) -> None:
+    """The pouch's edge limit: a roller of a pair whose force would pull (the edge force outside the pair's cone
+    of +-pouch.roller_angle_deg about the reference edge force) lets the edge slip out of its rollers: refused."""
+    pulling = {k: v for k, v in o["roller_N"].items() if v < 0.0}
+    if pulling:
+        k, v = min(pulling.items(), key=lambda kv: kv[1])
+        p = case["pouch"]
+        raise StabilityError(
+            f"{what}: the edge would slip out of its rollers: roller {k} would pull with {-v:.1f} N (the edge force "
+            f"leaves its pair's cone of +-{p['roller_angle_deg']:g} deg about the reference edge force; "
+            f"{len(pulling)} roller(s) pulling); widen pouch.roller_angle_deg, or change the load (bulk.cross_section) "
+            f"or the edges' spacing (pouch.spacing, now {p['spacing']:g} m) so that the pouch hangs as it was formed")
 
 
 def closed_form_load(case, pm, model) -> np.ndarray:
@@ -99,8 +114,12 @@ def run(case, out: Path, summary: dict, quiet: bool = False, resume: dict | None
         o = pouch_report.outputs(case, pm, sol)
         return {"sag_mid_m": o["sag_mid_m"], "edge_load_vertical_N": o["vertical_N"]["cell"]}
 
+    def guard(sol):
+        slipping_out(case, pouch_report.outputs(case, pm, sol), "the coupled belt")
+
+    slipping_out(case, summary["at_rest"], "the FE belt under the closed form's pressure")  # before any pour
     problem = ShellWallProblem(case, pm.mesh, scene, timers, offset=derived(case).belt_thickness / 2, observe=observe,
-                               hint="the pouch: ")
+                               hint="the pouch: ", guard=guard)
     with timers.phase("io"):
         wall0 = problem.wall(None, "the reference pouch")
     summary["fe"]["facets"] = len(wall0.vertices)

@@ -10,7 +10,7 @@ from dataclasses import replace
 
 from ...case import belt_section
 from ...case.schema import Key, Section
-from ...case.sections import (COUPLING, MAX_ELEMENT, MAX_LAYER, MIN_LAYER, OUTPUT, TRANSFER, check_layer, check_seed,
+from ...case.sections import (MAX_ELEMENT, MAX_LAYER, MIN_LAYER, OUTPUT, TRANSFER, check_layer, check_seed,
                               check_windows)
 from ...errors import CaseError
 from ..pipe import schema as pipe_schema
@@ -58,7 +58,7 @@ BULK = Section("The bulk: monodisperse spheres, the pouch filled to a cross-sect
 })
 
 SECTIONS = {"belt": BELT, "pouch": POUCH, "belt_section": belt_section.SECTION, "bulk": BULK,
-            "dem": pipe_schema.PIPE_DEM, "transfer": TRANSFER, "coupling": COUPLING, "output": OUTPUT}
+            "dem": pipe_schema.PIPE_DEM, "transfer": TRANSFER, "coupling": pipe_schema.PIPE_COUPLING, "output": OUTPUT}
 
 
 def check(path, c):

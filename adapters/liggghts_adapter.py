@@ -194,8 +194,12 @@ class LiggghtsDEM:
             n = self._steps(sc.fill_pass_time)
             self._block(label.replace(" ", "_"), S.run(n, max(1, n // 20)), label, n)
             seconds -= sc.fill_pass_time
-            inside = int(S.in_fill_region(sc, self.particles(f"{label}_count".replace(" ", "_")).position).sum())
             self._passes_left -= 1
+            if self.inserted >= sc.fill_count:
+                break  # the last pass's insertion (made during this run) put the rest in: nothing is missing
+            inside = int(S.in_fill_region(sc, self.particles(f"{label}_count".replace(" ", "_")).position).sum())
+            # a region the poured bed has fallen out of (a pouch filled from above) is empty: the target is then the
+            # missing ones alone, never 0 (3.8's insert/pack refuses particles_in_region 0)
             self._block("top_up", S.top_up(sc, sc.fill_passes - self._passes_left - 1,
                                            inside + sc.fill_count - self.inserted))
         self._passes_left = 0  # top-ups belong to the pour: none after the first advance

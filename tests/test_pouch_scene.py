@@ -164,3 +164,29 @@ def test_auto_fidelity_chooses_the_pouchs_run_control(tmp_path):
     assert re.search(r"dem\.settle_time = [\d.]+ chosen: 3 pours [\d.]+ s apart \(1\.5 x the fall [\d.]+ s into the pouch\)",
                      said), said
     assert "dem.beds = 2 chosen" in said and "coupling.mode = 'two-way' chosen" in said
+
+
+def test_top_ups_of_a_region_the_bed_has_fallen_out_of(tmp_path):
+    """A pouch is poured from above: its bed falls out of the fill region, which each pass then finds empty
+    (or already full: the last pass's insertion, made during the settling run, put the rest in). Real
+    LIGGGHTS: the passes end with every particle inserted, no top-up asks 3.8 for 'particles_in_region 0'
+    (its insert/pack aborts on that: the study's 0.04 m2 run died of it)."""
+    from adapters.interfaces import DemMaterial, DemScene
+    from adapters.liggghts_adapter import LiggghtsDEM
+    from meshes.facets import facets_from_mesh
+    from meshes.plate_geometry import plate_mesh
+
+    mat = DemMaterial(0.01, 2650.0, 1e7, 0.25, 0.4, 0.5, 0.0)
+    floor = facets_from_mesh(plate_mesh(0.4, 0.2, 0.05, "quad9"), "coarse")  # z = 0, under the fall
+    # a thin region holds about 115 at the random insertion's 0.3: 115, 115, then 70 inserted, the last during the
+    # third pass's settling, with the region empty again
+    sc = DemScene(np.array([[0.0, 0.4], [0.0, 0.2], [-0.05, 0.3]]), mat, 1e-4, periodic=(True, True, False),
+                  fill_region=np.array([[0.0, 0.4], [0.0, 0.2], [0.15, 0.17]]), fill_count=300, fill_passes=4,
+                  fill_pass_time=0.25)
+    dem = LiggghtsDEM(tmp_path, sc)
+    try:
+        dem.start(floor)
+        dem.advance(1.2, "settle")
+        assert dem.inserted == 300 and dem.atoms == 300
+    finally:
+        dem.close()

@@ -81,6 +81,33 @@ RELAXATION_FACTOR = 0.7  # constant relaxation of auto's two-way runs (stability
 GEOMETRY_ROWS = Path(__file__).resolve().parents[2] / "docs" / "fidelity_geometries.csv"
 
 
+# A moving bed loads its belt like a string of negative tension m' v^2 (the bed carried over the sag
+# adds m' v^2 x curvature): the coupling map's gain J = m' v^2 / T (docs/stability.md map 4: 0.35 and
+# 0.12 predicted against 0.35 and 0.15 measured at 10 and 30 kN, 6 m/s; the largest measured 0.53).
+# At the factor w an update leaves 1 - w (1 - J) of the error: 0.3 at J = 0, where MAX_ITERATIONS
+# leaves 4 updates beside the first iteration and one held wall (the noise between windows); a larger
+# contraction rho needs log(0.3) / log(rho) times the updates for the same reduction. The corpus's
+# c07 (5.84 m/s, J = 0.24 predicted, 0.29 measured) shrank its residual to 0.5 of itself per update
+# and stopped at 6 iterations on a skew of its sag that was no noise (docs/scene_corpus.md).
+GAIN_MEASURED_MAX = 0.53
+UPDATES_AT_NO_GAIN = MAX_ITERATIONS - 2
+
+
+def coupling_gain(speed: float, bulk_mass_per_m: float, tension: float) -> float:
+    """The predicted gain J = m' v^2 / T of the coupling map on a moving bed."""
+    return bulk_mass_per_m * speed ** 2 / tension
+
+
+def iterations_for_gain(gain: float, factor: float = RELAXATION_FACTOR) -> int:
+    """Iterations that leave the updates of MAX_ITERATIONS at the contraction this gain gives."""
+    j = min(max(gain, 0.0), GAIN_MEASURED_MAX)
+    rho = 1.0 - factor * (1.0 - j)
+    base = 1.0 - factor
+    if rho <= base:
+        return MAX_ITERATIONS
+    return 2 + round(UPDATES_AT_NO_GAIN * math.log(base) / math.log(rho))
+
+
 @functools.lru_cache(maxsize=None)
 def startup_cost(path: Path = GEOMETRY_ROWS) -> dict | None:
     """Two-way (coupled start-up) over one-way wall time of auto's settings, per geometry of the
@@ -264,11 +291,17 @@ def choose(path, case, ch, build_model) -> None:
                f"{RELAXATION_FACTOR:g}: the error shrinks to 0.3-0.67 of itself per iteration over the measured gains, "
                "and a window's noise reaches the wall damped")
         resting = v * d["average_time"] < 2 * r
-        ch.set("coupling.max_iterations", MAX_ITERATIONS_RESTING if resting else MAX_ITERATIONS,
+        gain = coupling_gain(v, m["cross_section"] * m["bulk_density"], b["tension"])
+        fast = iterations_for_gain(gain)
+        ch.set("coupling.max_iterations", MAX_ITERATIONS_RESTING if resting else fast,
                f"room for the iterations the noise drives: {most if most else 'up to 4'} at most over the "
                f"benchmark's geometries (docs/{GEOMETRY_ROWS.name}); the loop ends as soon as shape and load are "
                "steady within their noise, so a run rarely uses them (the default 2 stopped a fabric belt one "
                "iteration short, 7.5 % against its bound 6.6 %)"
+               + (f"; {fast} on this moving bed: its gain J = m' v^2 / T = {gain:.2f} leaves "
+                  f"{1 - RELAXATION_FACTOR * (1 - min(gain, GAIN_MEASURED_MAX)):.2f} of the error per update, not "
+                  f"{1 - RELAXATION_FACTOR:.1f} (docs/stability.md map 4)" if fast > MAX_ITERATIONS and not resting
+                  else "")
                + (f"; {MAX_ITERATIONS_RESTING} for a resting bed (it moves {1e3 * v * d['average_time']:.0f} mm in a "
                   "window, less than a particle diameter): one window measures its noise between windows, and a "
                   "standing ore belt of the scene corpus needed 6 of 6 and more beside another run"

@@ -29,11 +29,14 @@ SIZES = (0.18, 0.09, 0.045)  # m
 G = 9.81  # m/s^2
 
 
-def trough_case(tension: float, element_size: float, pitch: float = 1.8, spans: int = 2, shell_model="nonlinear"):
-    """The quick case's trough on an EP800/4 belt (17 kg/m^2) at ``pitch``, FE in this process."""
+def trough_case(tension: float, element_size: float, pitch: float = 1.8, spans: int = 2, shell_model="nonlinear",
+                troughing_angle_deg: float = 30.0):
+    """The quick case's trough (at ``troughing_angle_deg``) on an EP800/4 belt (17 kg/m^2) at ``pitch``, FE in
+    this process."""
     base = load_case(ROOT / "cases" / "three_idlers_quick")
     return base.replace(belt={"pitch": pitch, "spans": spans, "mass_per_area": 17.0, "shell_model": shell_model,
-                              "tension": tension, "element_size": element_size, "idler_layer": 0.1},
+                              "tension": tension, "element_size": element_size, "idler_layer": 0.1,
+                              "troughing_angle_deg": troughing_angle_deg},
                         belt_section={"preset": "EP800/4"}, fe={"process": "in_process"})
 
 

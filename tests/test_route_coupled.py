@@ -45,6 +45,11 @@ def test_the_fit_finds_a_and_b_and_states_its_misfit():
     assert h.chi2_per_dof is None and h.se_at(20e3) == 0.0
     with pytest.raises(ValueError):
         fit([1e4, 1e4], [1.0, 1.0])
+    # four cells or more: T0 (the trough's bending stiffness as an added tension) is fitted too, and found
+    T4 = np.array([6e3, 15e3, 27e3, 48e3])
+    k = fit(T4, 8.3 + 9.8e4 / (T4 + 5.4e3), [0.03] * 4)
+    assert k.T0 == pytest.approx(5.4e3, rel=1e-3) and k.a == pytest.approx(8.3, rel=1e-3) and k.chi2_per_dof < 1e-3
+    assert k.cov.shape == (3, 3) and f.cov.shape == (2, 2) and f.T0 == 0.0
 
 
 def test_tensions_log_spaced_rounded_and_snapped_to_held_cells():
@@ -122,7 +127,7 @@ def test_one_pass_when_the_coupled_range_stays_inside(tmp_path, monkeypatch):
     d_, r = _route(tmp_path)
     ran = _fake_cells(monkeypatch, lambda T: 8.8 + 6.5e4 / T)
     c = coupled.run(r, d_, design(r), folder=tmp_path / "cells")
-    assert c.converged and len(c.passes) == 1 and len(ran) == 1 and len(ran[0]) == 3
+    assert c.converged and len(c.passes) == 1 and len(ran) == 1 and len(ran[0]) == r["cells"]["count"] == 4
     assert "inside the sampled" in c.why
 
 
@@ -213,7 +218,7 @@ def test_cells_errors_name_the_route_file_and_the_key(tmp_path):
         check_same_conveyor(r, case, hook, design(r).masses)
     assert err.value.key == "cells.base" and "belt.speed = 2, the route 2.5" in str(err.value)
     with pytest.raises(CaseError) as err:  # fewer than three cells leave no residual to judge a + b/T by
-        _route(tmp_path / "c", ("count = 3 ", "count = 2 "))
+        _route(tmp_path / "c", ("count = 4 ", "count = 2 "))
     assert err.value.key == "cells.count" and "route.toml" in str(err.value)
 
 
@@ -265,7 +270,7 @@ def test_coupler_route_writes_the_coupled_answer_beside_the_design_code(tmp_path
     assert c["power_at_drive_pulley_W"] == pytest.approx(c["peripheral_force_N"] * v, rel=1e-12)
     assert c["peripheral_force_se_N"] > 0 and c["beside"]["din22101_f"]["peripheral_force_N"] == \
         s["din22101"]["peripheral_force_N"]
-    assert set(c["fits"]["carrying"]) == set(FakeHook.names) and len(c["cells"]) == 3 and c["converged"]
+    assert set(c["fits"]["carrying"]) == set(FakeHook.names) and len(c["cells"]) == 4 and c["converged"]
     assert "belt.tension" in c["cell_identity"] and c["sag_limit_passed"] == []
     with open(out / "route.csv") as fh:
         rows = list(csv.DictReader(fh))

@@ -130,11 +130,11 @@ NAMES = ("sag_ratio", "centre_roll", "wing_roll")  # the RouteCell names route.c
 
 
 def _node_value(fits: dict, name: str, T: float, T_se: float):
-    """(value, se) of a fitted quantity at T, the tension's own SE carried through d y/dT = -b/T²."""
+    """(value, se) of a fitted quantity at T, the tension's own SE carried through d y/dT = -b/(T + T0)²."""
     f = fits.get(name)
     if f is None:
         return None, None
-    return f(T), math.hypot(f.se_at(T), f.b / T ** 2 * T_se)
+    return f(T), math.hypot(f.se_at(T), f.b / (T + f.T0) ** 2 * T_se)
 
 
 def coupled_nodes(d: Design, c) -> list[dict]:

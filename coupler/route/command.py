@@ -100,7 +100,7 @@ def page(s: dict) -> str:
     for strand, fs in c["fits"].items():
         for n, f in fs.items():
             res = ", ".join(f"{r:.3g}" for r in f["residuals"])
-            fits += (f"<tr><td>{strand}</td><td>{e(n)} [{e(f['unit'])}]</td><td>{f['a']:.5g} + {f['b_N']:.5g}/T</td>"
+            fits += (f"<tr><td>{strand}</td><td>{e(n)} [{e(f['unit'])}]</td><td>{f['a']:.5g} + {f['b_N']:.5g}/(T + {f['T0_N']:.4g})</td>"
                      f"<td>{res}</td><td>{'' if f['chi2_per_dof'] is None else format(f['chi2_per_dof'], '.3g')}</td></tr>")
     cells = "".join(f"<tr><td>{x['tension_N'] / 1e3:g}</td><td>{x['load_kg_per_m'] or 0:.1f}</td>"
                     f"<td>{'yes' if x['converged'] else 'NO'}</td><td>{e(str(x['folder']))}</td></tr>" for x in c["cells"])

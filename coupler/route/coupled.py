@@ -20,7 +20,7 @@ The cells are level: on a flight at angle delta the load normal to the belt is c
 are DIN's, as in the design-code profile; the take-up keeps DIN's minimum tension rule (the sag
 limit's string tension and the drive's slack side), and the coupled sag is judged against the limit.
 
-Error bars: the fit's covariance of (a, b) of the carrying resistance (cells' SEs, scaled by chi²
+Error bars: the fit's covariance of its parameters of the carrying resistance (cells' SEs, scaled by chi²
 per degree of freedom where > 1) carried through the whole integration by finite differences:
 the drive force's and every node's tension SE. The return strand is deterministic (no SE); the
 idlers' K_x and DIN's other resistances carry none (they are not measured here).
@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import math
 import sys
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -40,7 +40,7 @@ from ..baselines.din22101_route import CARRYING, RETURN, Profile
 from ..errors import UserError
 from . import cells as C
 from .design import Design, din_pieces, flight_geometry, point_forces, solve
-from .fit import Fit, fit
+from .fit import fit
 
 RESISTANCE = "resistance"  # the quantity whose fit sets the profile (coupler/scenes/__init__.py RouteCell)
 LOW, HIGH = "resistance_low", "resistance_high"  # at the ends of the rubber data's range, if the cell gives them
@@ -93,10 +93,6 @@ def integrate(r, d: Design, carry_R, return_R) -> Profile:
                     "resistance changes too fast with the tension); see the fits in summary.json")
 
 
-def _with(f: Fit, a: float, b: float) -> Fit:
-    return replace(f, a=a, b=b)
-
-
 def rubber_range(r, d: Design, carry: dict, ret: dict, kx) -> tuple | None:
     """The drive force [N] with both strands' resistance at the low and at the high end of the rubber data's
     range (their own fits: a systematic bound beside the statistical SE); None where a fit is missing."""
@@ -117,13 +113,13 @@ def answer(r, d: Design, carry: dict, ret: dict, kx) -> tuple[Profile, np.ndarra
     def run(f):
         return integrate(r, d, lambda T: f(T) + kx[0], lambda T: fr(T) + kx[1])
     prof = run(fc)
-    w, V = np.linalg.eigh(fc.cov)  # principal axes: independent directions of (a, b)
+    w, V = np.linalg.eigh(fc.cov)  # principal axes: independent directions of the fit's parameters
     var_T, var_F = np.zeros_like(prof.T), 0.0
     for lam, v in zip(w, V.T):
         if lam <= 0:
             continue
         h = math.sqrt(lam) * v
-        hi, lo = run(_with(fc, fc.a + h[0], fc.b + h[1])), run(_with(fc, fc.a - h[0], fc.b - h[1]))
+        hi, lo = run(fc.moved(h)), run(fc.moved(-h))
         var_T += (0.5 * (hi.T - lo.T)) ** 2
         var_F += (0.5 * (hi.peripheral_force - lo.peripheral_force)) ** 2
     return prof, np.sqrt(var_T), math.sqrt(var_F)

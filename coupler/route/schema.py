@@ -142,12 +142,13 @@ CELLS = Section("The coupled cells along the route (coupler/route/coupled.py): t
                 "conveyor case run as a study at the route's tensions, the return strand by the FE belt alone.", {
     "base": Key(str, "the carrying cell's case folder, relative to route.toml: its belt, idlers, bulk and speed are "
                 "the route's (checked); none = the design code only", default=None),
-    "count": Key(int, "cells per pass, log-spaced over the carrying strand's tension range", default=3, min=3,
+    "count": Key(int, "cells per pass, log-spaced over the carrying strand's tension range (four or more: the fit's "
+                 "T0 is fitted too, coupler/route/fit.py)", default=3, min=3,
                  max=20),
     "return_count": Key(int, "tensions of the return strand's FE belt, log-spaced over its range", default=3,
                         min=3, max=20),
-    "folder": Key(str, "the cells' study folder, relative to route.toml: a cell already run there for the same "
-                  "case text is read, not rerun", default="results/cells"),
+    "folder": Key(str, "the cells' folder, relative to route.toml: a cell already run there for the same base "
+                  "case keys and tension is read, not rerun", default="results/cells"),
     "max_passes": Key(int, "passes at most: each resamples where the coupled tension range left the sampled one",
                       default=4, min=1, max=10),
     "slurm_partition": Key(str, "with --executor slurm: the cells' partition (the study's slurm.partition)",
@@ -158,7 +159,7 @@ CELLS = Section("The coupled cells along the route (coupler/route/coupled.py): t
     "slurm_max_running": Key(int, "with --executor slurm: cells at most at once (slurm.max_running)", default=None,
                              min=1, max=10000),
     "range_margin": Key(float, "how far (relative) the coupled tension range may leave the sampled one before it "
-                        "is resampled (the fit's a + b/T extrapolates so far)", default=0.02, min=0.0, max=0.5),
+                        "is resampled (the fit extrapolates so far)", default=0.02, min=0.0, max=0.5),
 }, required=False)
 
 SECTIONS = {"route": ROUTE, "belt": BELT, "idlers": IDLERS, "bulk": BULK, "loading": LOADING,

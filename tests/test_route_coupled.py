@@ -283,3 +283,20 @@ def test_coupler_route_writes_the_coupled_answer_beside_the_design_code(tmp_path
         assert float(x["sag ratio coupled [-]"]) == pytest.approx(1220.0 / (8 * T), rel=1e-5)
     assert (out / "route.png").stat().st_size > 1000 and "coupled cells" in (out / "route.html").read_text()
     assert "F_U" in capsys.readouterr().out
+
+
+def test_the_empty_carrying_strand_before_the_loading_point_keeps_dins_f(tmp_path):
+    """Loaded at x = 100 m: no cell is run empty, so the carrying strand's first 100 m keep DIN's primary
+    resistance and the cells' c N/m act from the loading point on (the closed form to 1e-9)."""
+    from coupler.route.design import din_pieces
+
+    _, r = _route(tmp_path, ("position = 0.0               # at the tail", "position = 100.0"))
+    d = design(r)
+    pieces = din_pieces(r, d.masses)
+    empty = sum(p.per_metre * (p.x1 - p.x0) for p in pieces if p.what == "primary" and p.strand == CARRYING
+                and p.x1 <= 100.0)
+    F_H = sum(v for k, v in d.sums.items() if isinstance(k, tuple) and k[0] == "primary")
+    p = coupled.integrate(r, d, lambda T: 20.0, lambda T: 5.0)
+    assert empty > 0
+    assert p.peripheral_force == pytest.approx(d.din.peripheral_force - F_H + empty + 20.0 * (r.length - 100.0)
+                                               + 5.0 * r.length, rel=1e-9)

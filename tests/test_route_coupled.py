@@ -217,6 +217,10 @@ def test_cells_errors_name_the_route_file_and_the_key(tmp_path):
     with pytest.raises(CaseError) as err:
         check_same_conveyor(r, case, hook, design(r).masses)
     assert err.value.key == "cells.base" and "belt.speed = 2, the route 2.5" in str(err.value)
+    folder, r = _route(tmp_path / "v", ('return_form = "flat"', 'return_form = "v"'))
+    with pytest.raises(CaseError) as err:
+        check_same_conveyor(r, case, hook, design(r).masses)
+    assert err.value.key == "idlers.return_form" and "flat" in str(err.value)
     with pytest.raises(CaseError) as err:  # fewer than three cells leave no residual to judge a + b/T by
         _route(tmp_path / "c", ("count = 4 ", "count = 2 "))
     assert err.value.key == "cells.count" and "route.toml" in str(err.value)

@@ -163,6 +163,9 @@ def check_same_conveyor(route, case, hook, masses) -> None:
             "roll_diameter": r["idlers"]["roll_diameter"], "belt_mass_per_length": masses.q_B,
             "speed": r["belt"]["speed"], "bulk_density": r["bulk"]["bulk_density"],
             "load_cross_section": masses.volume_flow / r["belt"]["speed"]}
+    if r["idlers"]["return_form"] != "flat":  # the return strand's FE belt lies on flat rolls (scene's RouteCell)
+        raise CaseError(route.path, "idlers.return_form", r["idlers"]["return_form"], "'flat' with [cells] base (the "
+                        "return strand's FE belt lies on flat rolls; V return sets are not modelled there)")
     bad = hook.mismatches(case, want)
     if bad:
         raise CaseError(route.path, "cells.base", r["cells"]["base"], "a case of the route's conveyor (its belt, "

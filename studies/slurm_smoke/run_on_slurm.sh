@@ -1,8 +1,9 @@
 #!/bin/sh
 # A real single-node Slurm on this machine (Debian's slurm-wlm and munge), the study of this
-# folder submitted through it by `coupler study --executor slurm`, waited for, collected; the
+# folder submitted through it by `coupler study --executor slurm`, waited for, collected, then the
+# shipped route's coupled cells the same way (`coupler route --executor slurm`); the
 # daemons are stopped afterwards (only the ones this script started, by their pid files).
-#   make slurm-test         (needs root: apt-get, daemons; about 2 min)
+#   make slurm-test         (needs root: apt-get, daemons; about 2 min, and the route's cells after: 3-6 min)
 set -eu
 HERE=$(cd "$(dirname "$0")" && pwd)
 ROOT=$(cd "$HERE/../.." && pwd)
@@ -80,3 +81,15 @@ echo "== coupler study collect"
 "$PY" -m coupler study collect "$HERE"
 cut -d, -f1-5,13,14,25 "$HERE/study.csv"
 grep -q ',done,' "$HERE/study.csv" && [ "$(grep -c ',done,' "$HERE/study.csv")" = 2 ]
+# The shipped route's coupled cells as a job array (docs/route.md): `coupler route --executor slurm`
+# submits the cells it lacks and says so; run again once the array has left the queue, it reads the
+# done cells and either answers or submits the cells a resampled range needs (at most three rounds).
+echo "== coupler route --executor slurm (cases/route_overland)"
+cp -r "$ROOT/cases/route_overland" "$WORK/route"
+for round in 1 2 3; do
+    "$PY" -m coupler route "$WORK/route" --executor slurm --cells "$WORK/cells" --out "$WORK/route_out" \
+        | tee "$WORK/route_$round.txt"
+    grep -q "submitted to Slurm" "$WORK/route_$round.txt" || break
+    for i in $(seq 900); do [ -z "$(squeue -h 2>/dev/null)" ] && break; sleep 2; done
+done
+grep -q '"coupled"' "$WORK/route_out/summary.json"

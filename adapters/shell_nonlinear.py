@@ -76,7 +76,7 @@ import numpy as np
 import ufl
 from dolfinx import fem
 
-from . import contact_supports
+from . import contact_supports, friction_supports
 from . import dolfinx_compat as compat
 from . import lu_solver
 from .contact_supports import MechanismError
@@ -84,6 +84,8 @@ from .dolfinx_shell import ShellModel, ShellSolution, _strains
 from .engine_error import NewtonError  # noqa: F401  (re-exported)
 
 MAX_SETS = 60  # contact sets per load step before the set is said not to settle
+MAX_FRICTION_PASSES = 30  # friction supports: passes of the stick/slip fixed point
+FRICTION_TOLERANCE = 1e-8  # ... until the friction forces change by less than this share of the largest
 FLIP_ALL = 12  # sets with every violator flipped at once; then the worst one at a time
 
 
@@ -93,10 +95,11 @@ class NonlinearShellModel(ShellModel):
     def __init__(self, *args, rtol: float = 1e-10, max_iter: int = 25, n_steps: int = 1,
                  min_step: float = 1.0 / 256, take_up: bool = False, warm_start: bool = True, **kwargs):
         super().__init__(*args, **kwargs)
-        if self._friction is not None:
-            # the Newton solve has no Coulomb stick/slip: refused rather than ignored
-            raise NotImplementedError("NonlinearShellModel: Coulomb friction supports are a linear-model option "
-                                      "(ShellModel); bilateral and unilateral supports and ties work")
+        if self._friction is not None and self._unilateral is not None:
+            # friction on unilateral supports is one active set of the linear model's: not here; refused, not ignored
+            raise NotImplementedError("NonlinearShellModel: Coulomb friction supports together with unilateral "
+                                      "supports or ties are a linear-model option (ShellModel); either works alone")
+        self._friction_force = None  # the last solve's friction forces (their fixed point starts there)
         t0 = time.perf_counter()
         self.rtol, self.max_iter, self.n_steps, self.min_step = rtol, max_iter, n_steps, min_step
         self.take_up, self.warm_start = bool(take_up), bool(warm_start)
@@ -366,6 +369,45 @@ class NonlinearShellModel(ShellModel):
         return spsolve(csr_matrix((av, aj, ai), shape=self.T.getSize()).tocsc(), np.asarray(x, float))
 
     def solve(self, nodal_forces=None, self_weight: bool = False, initial=None) -> ShellSolution:
+        """Geometrically nonlinear equilibrium (``_solve_dead``); with friction supports, their Coulomb
+        stick/slip as a fixed point on the friction forces: each pass the nonlinear solve under the forces so
+        far (dead loads along the sliding directions), then the stick/slip problem linearised about that state
+        on the linear model's condensed flexibility C and radial coupling G (adapters/friction_supports.py:
+        u_s(t) = u_s + C (t - t_k), N(t) = N + G (t - t_k)), whose exact solution is the next forces; at the
+        fixed point the linearisation is about the answer itself, so its Coulomb conditions hold for the
+        nonlinear state. Passes until the forces change by less than FRICTION_TOLERANCE of the largest one."""
+        if self._friction is None:
+            return self._solve_dead(nodal_forces, self_weight, initial)
+        nodes, sl, d, mu = self._friction
+        C, G = self._condensation()
+        base = np.zeros((self.n_nodes, 3)) if nodal_forces is None else np.asarray(nodal_forces, float).reshape(-1, 3)
+        t = np.zeros(len(nodes)) if self._friction_force is None else self._friction_force.copy()
+        passes = 0
+        for passes in range(1, MAX_FRICTION_PASSES + 1):
+            F = base.copy()
+            F[nodes] += t[:, None] * sl
+            sol = self._solve_dead(F, self_weight, initial if passes == 1 else None)
+            u_s = np.einsum("ij,ij->i", sol.u[nodes], sl)
+            N = np.einsum("ij,ij->i", sol.reactions[nodes], d)
+            res = friction_supports.solve(C, G, u_s - C @ t, N - G @ t, mu)
+            step = float(np.max(np.abs(res.force - t), initial=0.0))
+            t = res.force
+            if step <= FRICTION_TOLERANCE * float(np.max(np.abs(t), initial=0.0)):  # (no friction force: 0 <= 0)
+                break
+        else:
+            raise NewtonError(f"the friction supports' stick/slip did not settle in {MAX_FRICTION_PASSES} passes "
+                              f"(forces still changing by {step:.3g} N)")
+        F = base.copy()
+        F[nodes] += t[:, None] * sl
+        sol = self._solve_dead(F, self_weight)  # at the settled forces (a warm start: one or two Newton steps)
+        sol.reactions[nodes] += t[:, None] * sl  # friction is a support force on the belt
+        res.nodes = nodes
+        sol.friction = res
+        sol.timings["friction_passes"] = passes
+        self._friction_force = t
+        return sol
+
+    def _solve_dead(self, nodal_forces=None, self_weight: bool = False, initial=None) -> ShellSolution:
         """Geometrically nonlinear equilibrium under dead nodal forces (N, 3) [N] (+ self-weight,
         + the forming prestress's load); with unilateral supports or ties in their active set.
 
@@ -476,6 +518,16 @@ class NonlinearShellModel(ShellModel):
         if not loads:
             return []
         kept = for_noise and self.last_y is not None and getattr(self, "_factored", False)
+        if self._friction is not None:  # each sample its own stick/slip, from the mean's state and forces
+            if not kept:
+                self.solve(np.mean(loads, axis=0), self_weight)
+            state = (self.last_x, self.last_y, self.last_eps_t, self.last_f, self._friction_force.copy())
+            out = []
+            for f in loads:
+                out.append(self.solve(f, self_weight))
+                self.last_x, self.last_y, self.last_eps_t, self.last_f = state[:4]
+                self._friction_force = state[4].copy()
+            return out
         if self._unilateral is not None:
             if not kept:
                 self.solve(np.mean(loads, axis=0), self_weight)

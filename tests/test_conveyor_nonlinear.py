@@ -1,6 +1,6 @@
 """The geometrically nonlinear belt in the conveyor scene (belt.shell_model): it reduces to the
 linear shell at small sag, fidelity 'auto' chooses it where the run may pass the linear range,
-a friction roll support is refused for it, and the quick case runs coupled with it, DOLFINx and
+it takes friction roll supports, and the quick case runs coupled with it, DOLFINx and
 LIGGGHTS both real, to an answer that differs from the linear run's by what the FE alone says."""
 import json
 
@@ -57,8 +57,8 @@ def test_the_nonlinear_belt_is_the_linear_one_at_small_sag(model_name):
 def test_auto_chooses_the_nonlinear_belt_where_the_run_may_pass_the_linear_range(tmp_path, cli):
     """cases/auto_seed at 1 kN: its predicted sag (2.3 %: the belt's bending carries most of the bed at
     so low a tension) x 1.43, the corpus's run-over-prediction, passes the linear range of 3.3 %, so
-    'auto' picks 'nonlinear' and says why; at its own 10 kN it keeps 'linear'. A friction roll support
-    is refused for the nonlinear belt, naming the keys."""
+    'auto' picks 'nonlinear' and says why; at its own 10 kN it keeps 'linear'. Friction roll supports
+    pass with the nonlinear belt (its stick/slip: tests/test_shell_nonlinear_contact.py)."""
     text = (ROOT / "cases" / "auto_seed" / "case.toml").read_text()
     line = next(ln for ln in text.splitlines() if ln.startswith("tension"))
     res = cli("check", _case(tmp_path, text=text.replace(line, "tension = 1.0e3"), name="low"))
@@ -67,8 +67,7 @@ def test_auto_chooses_the_nonlinear_belt_where_the_run_may_pass_the_linear_range
     res = cli("check", _case(tmp_path, text=text, name="seed"))
     assert res.returncode == 0 and "belt.shell_model = 'linear' chosen" in res.stdout, res.stderr
     res = cli("check", _case(tmp_path, 'shell_model = "nonlinear"\nroll_support = "friction"\n', name="friction"))
-    assert res.returncode == 2 and "belt.shell_model" in res.stderr and "friction" in res.stderr
-    assert "Traceback" not in res.stderr
+    assert res.returncode == 0, res.stderr
 
 
 def _fe_answer(case, model_name):

@@ -264,15 +264,16 @@ def test_the_error_bars_tangent_is_second_order_in_the_sample_s_deviation():
     assert errs[0] < 1e-3 and 3.0 < errs[0] / errs[1] < 5.0, errs
 
 
-def test_friction_supports_are_refused_not_ignored():
+def test_friction_on_unilateral_supports_is_refused_not_ignored():
     mat = ShellMaterial(E, E, E / 2, E / 2, E / 2, 0.0, THK, mass_per_area=1.0)
     m = plate_mesh(L, b, 0.1, "quad9")
     left = np.where(abs(m.nodes[:, 0]) < 1e-9)[0]
     right = np.where(abs(m.nodes[:, 0] - L) < 1e-9)[0]
     up, across = np.tile([0.0, 0.0, 1.0], (len(right), 1)), np.tile([0.0, 1.0, 0.0], (len(right), 1))
-    with pytest.raises(NotImplementedError, match="friction"):  # a roll holding the belt by friction
-        NonlinearShellModel(m, mat, [Support(left, (0, 1, 2)), Support(right, direction=up, friction=0.3,
-                                                                       slide=across)], tension=T)
+    with pytest.raises(NotImplementedError, match="friction"):  # a roll that pushes only and holds by friction
+        NonlinearShellModel(m, mat, [Support(left, (0, 1, 2)), Support(right, direction=up, friction=0.3, slide=across,
+                                                                       unilateral=True, gap=np.zeros(len(right)))],
+                            tension=T)
 
 
 def test_the_noise_solves_through_the_kept_tangent_agree_with_the_mean_s_tangent():

@@ -1,7 +1,8 @@
-"""Unilateral supports, unilateral ties and the forming prestress of the geometrically nonlinear shell
-(adapters/shell_nonlinear.py): the active set around its Newton, against the linear model's exact
-condensed active set (adapters/contact_supports.py) where the belt moves little, and against the exact
-string on a support with a gap where it sags a tenth of its span.
+"""Unilateral supports, unilateral ties, Coulomb friction supports and the forming prestress of the
+geometrically nonlinear shell (adapters/shell_nonlinear.py): the active set around its Newton, against the
+linear model's exact condensed active set (adapters/contact_supports.py) where the belt moves little, and
+against the exact string on a support with a gap where it sags a tenth of its span; the friction supports'
+stick/slip fixed point against the linear model's and its own limits.
 
 Tolerance origins:
 * ROUND = 1e-8: what is identical in the discrete systems up to the Newton's and the LU's round-off: an
@@ -14,7 +15,11 @@ Tolerance origins:
   (l_b / l)^2 and the tension's rise along the arc, is below 1e-3. The linear model is 2.5 % off there.
 * The pipe's slice: the nonlinear and linear answers differ at first order in the rotations
   (observed 0.3 x the largest rotation in the roll forces), so halving the forming and the weight halves
-  the difference (0.50-0.51 observed).
+  the difference (0.50-0.51 observed). The same holds for the friction forces of a troughed belt on
+  friction rolls (0.47-0.53 per halving).
+* The friction fixed point stops when the forces change by less than 1e-8 of the largest: its limits (mu = 0,
+  the radial support; a mu no node reaches, the fixed one) hold to 1e-9, the Coulomb law at the slipping
+  nodes to 1e-9 of the largest limit (observed 4e-12).
 """
 import math
 
@@ -195,3 +200,45 @@ def test_the_pipe_slice_reduces_to_the_linear_one_at_small_load(layered, overlap
         rot = np.abs(lin[2].rotations).max()
         assert diffs[-1] < 0.5 * rot  # observed 0.04 .. 0.31 x the largest rotation (0.003 .. 0.043 rad)
     assert 0.4 < diffs[1] / diffs[0] < 0.6, diffs
+
+
+# ----------------------------------------------------------------------------- friction rolls
+@pytest.fixture(scope="module")
+def friction_belt():
+    """The troughed belt of tests/test_shell_roll_friction.py on its rolls: radial, fixed or friction."""
+    from meshes.belt_geometry import belt_mesh
+    from test_shell_roll_friction import MAT as BELT, _supports
+
+    bm = belt_mesh(0.8, 1.0, 2, 30.0, 0.315, gap=0.01, h=0.1, layer=0.1, h_layer=0.05, cell_type="quad9")
+
+    def solve(cls, mode, mu=0.0, scale=1.0):
+        model = cls(bm.mesh, BELT, _supports(bm, mode, mu), tension=10e3)
+        y = bm.mesh.nodes[:, 1]
+        F = scale * model.area_load((0.0, 0.0, -3000.0)) * (1 + 2 * np.cos(np.pi * y / bm.width))[:, None]
+        return model, model.solve(F)
+    return solve
+
+
+def test_friction_rolls_keep_coulomb_and_reduce_to_the_linear_ones(friction_belt):
+    diffs = []
+    for scale in (1.0, 0.5):
+        model, nl = friction_belt(NonlinearShellModel, "friction", 0.35, scale)
+        lin = friction_belt(ShellModel, "friction", 0.35, scale)[1]
+        f = nl.friction
+        assert np.array_equal(f.state, lin.friction.state) and (f.state != 0).any()
+        diffs.append(np.abs(f.force - lin.friction.force).max() / np.abs(lin.friction.force).max())
+        slip, stick = f.state != 0, f.state == 0
+        assert np.abs(np.abs(f.force[slip]) - 0.35 * np.maximum(f.normal[slip], 0)).max() < 1e-9 * f.limit.max()
+        assert np.all(f.force[slip] * f.slip[slip] <= 0.0)  # against the slip
+        assert np.all(np.abs(f.force[stick]) <= f.limit[stick] * (1 + 1e-9))
+        u_axis = np.einsum("ij,ij->i", nl.u[f.nodes], model._friction[1])
+        assert np.abs(u_axis[stick]).max() < 1e-9 * np.abs(nl.u).max()  # a sticking node does not move along
+        assert 1 <= nl.timings["friction_passes"] <= 10
+    assert diffs[0] < 0.05 and 0.4 < diffs[1] / diffs[0] < 0.6, diffs  # first order in the load (3.1 % at 1)
+
+
+@pytest.mark.parametrize("mu,limit", [(0.0, "radial"), (1e6, "fixed")])
+def test_friction_rolls_at_their_limits_are_the_radial_and_fixed_ones(friction_belt, mu, limit):
+    got, ref = friction_belt(NonlinearShellModel, "friction", mu)[1], friction_belt(NonlinearShellModel, limit)[1]
+    assert np.abs(got.u - ref.u).max() < 1e-9 * np.abs(ref.u).max()
+    assert np.abs(got.reactions - ref.reactions).max() < 1e-9 * np.abs(ref.reactions).max()

@@ -382,7 +382,7 @@ BELT = Section("Belt and idlers: a periodic cell of `spans` spans between three-
                        "stations free along the belt: each strip's sagging arc fed by the take-up on its own, the "
                        "softer bound) or 'nonlinear_take_up' (every station held along the belt, one take-up strain "
                        "for the whole belt: a strip that sags more stretches against the others, the stiffer "
-                       "bound); the nonlinear ones with roll_support 'radial' or 'fixed'", default="linear",
+                       "bound)", default="linear",
                        choices=SHELL_MODELS, auto=True),
     "roll_support": Key(str, "belt on a roll: 'radial' (roll pushes along its radius only, belt free "
                         "along the roll axis), 'friction' (held along the axis by Coulomb friction, "
@@ -477,10 +477,6 @@ def check_inputs(path, c):
     check_seed(path, "bulk.seed", c["bulk"]["seed"])
     b, m = c["belt"], c["bulk"]
     belt_section.check(path, c["belt_section"], b)  # a construction's thickness: derived(case).belt_thickness
-    if b["shell_model"] in SHELL_MODELS[1:] and b["roll_support"] == "friction":
-        raise CaseError(path, "belt.shell_model", b["shell_model"], "'linear' with belt.roll_support = 'friction' (the "
-                        "nonlinear shell's Newton solve has no Coulomb friction supports yet), or roll_support "
-                        "'radial' or 'fixed'")
     # The wing rolls must meet the belt. The centre roll is named if it is too long even with a typical
     # gap (the default), the gap if it is the wider one's fault.
     gap = min(b["roll_gap"], BELT.keys["roll_gap"].default)

@@ -518,25 +518,17 @@ class NonlinearShellModel(ShellModel):
         if not loads:
             return []
         kept = for_noise and self.last_y is not None and getattr(self, "_factored", False)
-        if self._friction is not None:  # each sample its own stick/slip, from the mean's state and forces
+        if self._friction is not None or self._unilateral is not None:
+            # each sample its own contact set or stick/slip, from the mean's state; the last state stays the mean's
             if not kept:
                 self.solve(np.mean(loads, axis=0), self_weight)
-            state = (self.last_x, self.last_y, self.last_eps_t, self.last_f, self._friction_force.copy())
+            names = ("last_x", "last_y", "last_eps_t", "last_f", "_closed", "_friction_force")
+            state = {k: np.copy(getattr(self, k)) if getattr(self, k) is not None else None for k in names}
             out = []
             for f in loads:
                 out.append(self.solve(f, self_weight))
-                self.last_x, self.last_y, self.last_eps_t, self.last_f = state[:4]
-                self._friction_force = state[4].copy()
-            return out
-        if self._unilateral is not None:
-            if not kept:
-                self.solve(np.mean(loads, axis=0), self_weight)
-            state = (self.last_x, self.last_y, self.last_eps_t, self.last_f, self._closed.copy())
-            out = []
-            for f in loads:
-                out.append(self.solve(f, self_weight))
-                self.last_x, self.last_y, self.last_eps_t, self.last_f, self._closed = \
-                    state[:4] + (state[4].copy(),)
+                for k, v in state.items():
+                    setattr(self, k, None if v is None else np.copy(v))
             return out
         if kept:
             y0, e0, f0 = self.last_y, float(self.last_eps_t), self.last_f

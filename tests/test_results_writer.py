@@ -27,6 +27,8 @@ OWN_FILES = {
                               "a failure page when it cannot be built)",
     "reports/run_report.py": "the render claim of a multi-bed run (which bed renders its scene), a lock file",
     "reports/bed_report.py": "copies a lone finished bed's files up (the writer wrote them in the bed's folder)",
+    "route/cells.py": "`coupler route`'s cells folder, a study of its own: the base case's copy and study.toml of "
+                      "each cell study, the return strand's FE answers kept beside them (replaced atomically)",
     "run/bed_library.py": "the bed library's entries (LIGGGHTS restarts and their record, outside the run folder)",
     "run/beds.py": "the beds' case files, the copy of the case, one bed's pictures copied up, the pool's null stream",
     "run/checkpoint.py": "a resumable run's checkpoint (pickle beside the engine's restart)",

@@ -171,7 +171,10 @@ class ShellModel:
         self.c_mg = const(sec.mass_per_area * np.asarray(gravity, float))
         e1, e2, e3 = _frame(msh, self.c_axis)
         self.frame = (e1, e2, e3)
-        (u, th), (v, ph) = ufl.TrialFunctions(self.V), ufl.TestFunctions(self.V)
+        # one test function object for every form of this model (the nonlinear residual adds to a_ufl): UFL tells
+        # arguments apart by equality of their spaces, and one object is the same argument whatever that compares
+        self.test_function = ufl.TestFunction(self.V)
+        (u, th), (v, ph) = ufl.TrialFunctions(self.V), ufl.split(self.test_function)
         eu, ku, gu, du = _strains(u, th, e1, e2, e3)
         ev, kv, gv, dv = _strains(v, ph, e1, e2, e3)
         dxF = ufl.dx(domain=msh, metadata={"quadrature_degree": Q_FULL})

@@ -107,7 +107,7 @@ class NonlinearShellModel(ShellModel):
         self.last_x, self.last_eps_t, self.last_f = None, 0.0, None
         self.w = fem.Function(self.V)
         u, th = ufl.split(self.w)
-        v, ph = ufl.split(ufl.TestFunction(self.V))
+        v, ph = ufl.split(self.test_function)  # a_ufl's own (ShellModel)
         e1, e2, e3 = self.frame
         g1, g2 = ufl.dot(ufl.grad(u), e1), ufl.dot(ufl.grad(u), e2)
         h1, h2 = ufl.dot(ufl.grad(v), e1), ufl.dot(ufl.grad(v), e2)

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
-_MODULES = ("plate_validation", "conveyor", "rig", "pipe", "pouch")
+_MODULES = ("plate", "conveyor", "rig", "pipe", "pouch")
 
 
 @dataclass(frozen=True)

@@ -17,7 +17,7 @@ from ..run import dem_timing
 from ..run.timing import Timers
 from ..statistics import uncertainty
 from .common import SceneCheckpoints, close_dem, history_reporter, loop_settings, record_loop, settled_dem
-from .conveyor_fidelity import MAX_ITERATIONS, independent_beds, timestep_and_swaps, windows
+from .conveyor.fidelity import MAX_ITERATIONS, independent_beds, timestep_and_swaps, windows
 
 SAMPLES_PER_WINDOW = 10  # each sample one FE solve for the error bars (a contact or Newton solve, not a cheap one)
 

@@ -27,7 +27,7 @@ from ...case.schema import Key, Section
 from ...case.sections import (COUPLING, DEM, MAX_ELEMENT, MAX_LAYER, MAX_SIM_TIME, MAX_TENSION, MIN_LAYER, OUTPUT,
                               TRANSFER, check_layer, check_seed, check_windows)
 from ...errors import CaseError
-from .. import conveyor
+from ..conveyor import run as conveyor
 
 # Design ranges of pipe conveyors (the manufacturers' rules that Zamiralova & Lodewijks, Bulk Solids
 # Handling 2014-2015, quote): belt width about 3.2-4 x the pipe diameter, filling 60-75 % of the

@@ -26,28 +26,29 @@ from adapters import registry
 from adapters.interfaces import G, DemMaterial, DemScene, Plane, Support, Tie, rayleigh_time
 from meshes.belt_geometry import belt_mesh, radial_direction
 
-from ..baselines import analytic, shell_validity
-from ..case import belt_section
-from ..preflight import budget
-from . import conveyor_membrane as membrane_check
-from ..run import bed_library, dem_timing
-from ..statistics import uncertainty
-from ..coupling.fixed_point import FixedPointLoop
-from ..errors import CaseError, EngineError, StabilityError
-from ..progress import Progress
-from ..reports import results
-from ..case.data import derived
-from ..case.schema import AUTO, Key, Section
-from ..case.sections import (COUPLING, DEM, MAX_CENTRE_ROLL, MAX_ELEMENT, MAX_LAYER, MAX_MODULUS,
+from ...baselines import analytic, shell_validity
+from ...case import belt_section
+from ...preflight import budget
+from . import membrane as membrane_check
+from ...run import bed_library, dem_timing
+from ...statistics import uncertainty
+from ...coupling.fixed_point import FixedPointLoop
+from ...errors import CaseError, EngineError, StabilityError
+from ...progress import Progress
+from ...reports import results
+from ...case.data import derived
+from ...case.schema import AUTO, Key, Section
+from ...case.sections import (COUPLING, DEM, MAX_CENTRE_ROLL, MAX_ELEMENT, MAX_LAYER, MAX_MODULUS,
     MAX_ROLL_GAP, MAX_SIM_TIME, MAX_TENSION, MIN_BELT_WIDTH, MIN_LAYER, OUTPUT, SEED_DOC, TRANSFER,
     check_layer, check_seed, check_windows)
-from ..run.timing import Timers
-from . import (Picture, RouteCell, Scene, conveyor_beds, conveyor_energy, conveyor_fidelity, conveyor_load, conveyor_page,
-               conveyor_route)
-from .belt_output import ROLL_DIAMETER_DRAWN, roll_cylinders
-from .common import (SceneCheckpoints, ShellWallProblem, close_dem, history_reporter, loop_settings, make_dem,
+from ...run.timing import Timers
+from .. import Picture, RouteCell, Scene
+from . import beds as conveyor_beds, energy as conveyor_energy, fidelity as conveyor_fidelity, load as conveyor_load
+from . import page as conveyor_page, route as conveyor_route
+from ..belt_output import ROLL_DIAMETER_DRAWN, roll_cylinders
+from ..common import (SceneCheckpoints, ShellWallProblem, close_dem, history_reporter, loop_settings, make_dem,
                      make_structure, record_loop)
-from .conveyor_report import TABLE1_KEYS, bearing_files, idler_loads, mid_sag, report, study_outputs
+from .report import TABLE1_KEYS, bearing_files, idler_loads, mid_sag, report, study_outputs
 
 
 # Sag ratio up to which the linearised shell is within 1 % of the catenary (tension at the

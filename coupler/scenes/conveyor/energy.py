@@ -37,10 +37,10 @@ import numpy as np
 
 from adapters.interfaces import G
 
-from ..baselines import belt_flexure, cema, flexure, indentation
-from ..case import belt_section
-from ..case.data import source_path
-from ..statistics import statistics
+from ...baselines import belt_flexure, cema, flexure, indentation
+from ...case import belt_section
+from ...case.data import source_path
+from ...statistics import statistics
 
 # Rubber data's range (docs/belt-section.md "Cover damping", docs/energy.md): assumed from general
 # rubber data, not measured for these belts; tan delta from energy-optimised to standard covers.
@@ -186,7 +186,7 @@ class MainResistance:
         self.mid = bm.n_spans // 2  # with one span: station 0, the periodic belt's one idler
         from meshes.belt_geometry import radial_direction
 
-        from .conveyor_report import idler_rolls
+        from .report import idler_rolls
 
         x = bm.mesh.nodes
         # the idler the report reads

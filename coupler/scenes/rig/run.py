@@ -22,25 +22,25 @@ import numpy as np
 from adapters.interfaces import DemMaterial, DemScene, Plane, Support, rayleigh_time
 from meshes.belt_geometry import belt_mesh
 
-from ..case import belt_section
-from ..preflight import budget
-from ..run import dem_timing
-from ..baselines import trough_beam
-from ..coupling.fixed_point import FixedPointLoop
-from ..errors import CaseError
-from ..progress import Progress
-from ..reports import results
-from ..case.data import derived
-from ..case.schema import Key, Section
-from ..case.sections import (COUPLING, DEM, MAX_CENTRE_ROLL, MAX_ELEMENT, MAX_LAYER, MAX_MODULUS,
+from ...case import belt_section
+from ...preflight import budget
+from ...run import dem_timing
+from ...baselines import trough_beam
+from ...coupling.fixed_point import FixedPointLoop
+from ...errors import CaseError
+from ...progress import Progress
+from ...reports import results
+from ...case.data import derived
+from ...case.schema import Key, Section
+from ...case.sections import (COUPLING, DEM, MAX_CENTRE_ROLL, MAX_ELEMENT, MAX_LAYER, MAX_MODULUS,
     MAX_ROLL_GAP, MAX_TENSION, MIN_BELT_WIDTH, MIN_LAYER, OUTPUT, SEED_DOC, TRANSFER, check_layer,
     check_seed, check_windows)
-from ..run.timing import Timers
-from . import Picture, Scene
-from .belt_output import roll_cylinders
-from .common import (SceneCheckpoints, ShellWallProblem, close_dem, history_reporter, loop_settings, make_dem,
+from ...run.timing import Timers
+from .. import Picture, Scene
+from ..belt_output import roll_cylinders
+from ..common import (SceneCheckpoints, ShellWallProblem, close_dem, history_reporter, loop_settings, make_dem,
                      make_structure, record_loop)
-from .rig_report import centre_sag, report, study_outputs
+from .report import centre_sag, report, study_outputs
 
 
 def centre_flat(b) -> float:

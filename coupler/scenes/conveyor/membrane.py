@@ -38,8 +38,8 @@ import math
 
 import numpy as np
 
-from ..baselines.wrinkling import critical_compression
-from ..errors import StabilityError
+from ...baselines.wrinkling import critical_compression
+from ...errors import StabilityError
 
 FLOOR_FRACTION = 0.01
 ERROR_FRACTION = 1.0

@@ -20,8 +20,8 @@ import math
 
 import numpy as np
 
-from ..errors import CaseError
-from .conveyor_report import idler_rolls, mid_sag
+from ...errors import CaseError
+from .report import idler_rolls, mid_sag
 
 CARRY_NAMES = ("resistance", "sag_ratio", "centre_roll", "wing_roll", "resistance_low", "resistance_high")
 
@@ -85,7 +85,7 @@ def return_strand(case, pitch: float, tensions, build_model, workdir=None) -> li
     resistance per metre (indentation of the roll's cover and belt flexure, the cell's rubber data: on
     the return the top cover meets the rolls, taken as the bottom's), the sag ratio, the load on the
     flat roll ('centre_roll') and 'wing_roll' None. Deterministic: no standard errors."""
-    from .conveyor_energy import LOSS_FACTOR_RANGE, STORAGE_MODULUS_RANGE, MainResistance
+    from .energy import LOSS_FACTOR_RANGE, STORAGE_MODULUS_RANGE, MainResistance
 
     out = []
     for T in tensions:

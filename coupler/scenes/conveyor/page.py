@@ -4,11 +4,11 @@ against the string value, the main resistance), its chart (bearing_loads.png), t
 and what a run of independent beds combines of its summaries (coupler/reports/bed_report.py)."""
 from __future__ import annotations
 
-from ..reports.outputs import BarChart
-from ..reports.report_html import _num
-from . import BedOutputs, ReportTable
-from .conveyor_report import ONE_BED, TABLE1_KEYS
-from .conveyor_resistance import report_rows
+from ...reports.outputs import BarChart
+from ...reports.report_html import _num
+from .. import BedOutputs, ReportTable
+from .report import ONE_BED, TABLE1_KEYS
+from .resistance import report_rows
 
 # (file, caption) of the PNGs report.html shows after the rendered scene
 FIGURES = (("bearing_loads.png", "Middle-station bearing loads with ± 2 standard errors, beside Table 1 and the baseline"),

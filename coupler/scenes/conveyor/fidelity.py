@@ -29,15 +29,15 @@ import numpy as np
 from adapters.interfaces import G, RAYLEIGH_LIMIT, rayleigh_time
 from meshes.facets import facets_from_mesh
 
-from .. import transfer
-from ..baselines import shell_validity, trough_beam
-from ..case.data import derived
-from ..preflight import swap_limits
-from . import conveyor_membrane as membrane_check
-from ..case.schema import AUTO
-from ..case.sections import COUPLING, DEM
-from ..errors import CaseError
-from .conveyor_report import mid_sag
+from ... import transfer
+from ...baselines import shell_validity, trough_beam
+from ...case.data import derived
+from ...preflight import swap_limits
+from . import membrane as membrane_check
+from ...case.schema import AUTO
+from ...case.sections import COUPLING, DEM
+from ...errors import CaseError
+from .report import mid_sag
 
 # README, "Accuracy against cost" (benchmarks/conveyor_cost.py): on the seed scene the
 # middle-station bearing loads agree within 2 % (the DEM's run-to-run scatter) and the sag

@@ -16,7 +16,7 @@ import math
 
 from adapters.interfaces import G
 
-from ..coupling import lost
+from ...coupling import lost
 
 CARRIED = 0.99  # the load is the case's when this fraction of its particles is on the belt
 PASSES = 3  # top-ups at most: each a fall of the fill region's height and its settling

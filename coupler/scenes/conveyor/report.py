@@ -12,11 +12,11 @@ import numpy as np
 
 from adapters.interfaces import G
 
-from ..baselines import analytic, flexure
-from ..baselines.bearing_loads import bearing_loads
-from ..reports.outputs import (HistoryPlot, LinePlot, ParticleField, Rows, ShellField, StructureField, Table, Text,
+from ...baselines import analytic, flexure
+from ...baselines.bearing_loads import bearing_loads
+from ...reports.outputs import (HistoryPlot, LinePlot, ParticleField, Rows, ShellField, StructureField, Table, Text,
                                WallField)
-from .conveyor_resistance import bearing_text
+from .resistance import bearing_text
 
 TABLE1_KEYS = ("Fr1a", "Fr1b", "Fa1", "Fr2a", "Fr2b", "Fr3a", "Fr3b", "Fa3")
 
@@ -281,7 +281,7 @@ def bearing_files(case, summary, table=None) -> list:
     """bearing_loads.txt and bearing_loads.csv (as Text and Rows) from the summary (one bed, or the
     beds' combination in summary['beds']); ``table``: the analytic baselines, computed again when
     not given."""
-    from ..reports.bed_report import statistics_csv_rows, statistics_lines
+    from ...reports.bed_report import statistics_csv_rows, statistics_lines
 
     b = case["belt"]
     m, fx, base = summary["metrics"], summary["flexure_resistance"], summary["baselines"]
@@ -402,7 +402,7 @@ _LOAD_CHART = {"Fr2a": "centre roll bearing load [N]", "Fr2b": "centre roll bear
 def study_outputs(s: dict) -> list:
     """A conveyor run's headline numbers for a study (coupler/study/): the sag beside the string's,
     Table 1's bearing loads of the middle idler and the belt's flexure resistance, each with its SE."""
-    from . import StudyOutput
+    from .. import StudyOutput
 
     m = s.get("metrics") or {}
     loads, se = s.get("bearing_loads_middle_station_N") or {}, s.get("bearing_loads_middle_station_se_N") or {}

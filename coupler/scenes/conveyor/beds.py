@@ -37,9 +37,9 @@ import numpy as np
 
 from adapters.interfaces import G, DemCheckpoint
 
-from ..case.data import derived
-from ..case.sections import is_prime
-from ..run.bed_library import ENV, OFF, BedLibrary, resolve_limit, resolve_root
+from ...case.data import derived
+from ...case.sections import is_prime
+from ...run.bed_library import ENV, OFF, BedLibrary, resolve_limit, resolve_root
 
 BELT_STARTED, SETTLED = "belt-started", "settled"
 REMIX_WARNING = ("this bed is a re-mixed copy of another seed's bed (dem.bed_library = 'remix'), measured NOT "

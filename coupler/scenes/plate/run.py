@@ -17,19 +17,19 @@ import numpy as np
 from adapters.interfaces import G, KAPPA_SHEAR, DemMaterial, DemScene, Plane, ShellMaterial, Support, rayleigh_time
 from meshes.plate_geometry import plate_mesh
 
-from ..preflight import budget
-from ..run import dem_timing
-from .. import transfer
-from ..coupling.fixed_point import FixedPointLoop
-from ..errors import CaseError
-from ..progress import Progress, percent
-from ..reports import results
-from ..reports.outputs import LinePlot, ParticleField, ShellField, StructureField, Table
-from ..case.schema import Key, Section
-from ..case.sections import COUPLING, DEM, MAX_MODULUS, OUTPUT, SEED_DOC, TRANSFER, check_seed, check_windows
-from ..run.timing import Timers
-from . import Picture, ReportTable, Scene, StudyOutput
-from .common import (SceneCheckpoints, ShellWallProblem, close_dem, history_reporter, loop_settings, make_dem,
+from ...preflight import budget
+from ...run import dem_timing
+from ... import transfer
+from ...coupling.fixed_point import FixedPointLoop
+from ...errors import CaseError
+from ...progress import Progress, percent
+from ...reports import results
+from ...reports.outputs import LinePlot, ParticleField, ShellField, StructureField, Table
+from ...case.schema import Key, Section
+from ...case.sections import COUPLING, DEM, MAX_MODULUS, OUTPUT, SEED_DOC, TRANSFER, check_seed, check_windows
+from ...run.timing import Timers
+from .. import Picture, ReportTable, Scene, StudyOutput
+from ..common import (SceneCheckpoints, ShellWallProblem, close_dem, history_reporter, loop_settings, make_dem,
                      make_structure, nodal_forces, record_loop)
 
 
@@ -358,7 +358,7 @@ def study_outputs(s: dict) -> list:
 
 def report_tables(s: dict) -> list:
     """report.html's table: per element type, the deflections and errors."""
-    from ..reports.report_html import _pct
+    from ...reports.report_html import _pct
 
     rows = []
     for ct, e in (s.get("element_types") or {}).items():

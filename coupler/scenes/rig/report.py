@@ -8,9 +8,9 @@ import numpy as np
 
 from adapters.interfaces import G
 
-from ..baselines import trough_beam
-from ..statistics import uncertainty
-from ..reports.outputs import LinePlot, ParticleField, ShellField, StructureField, Table, Text, WallField
+from ...baselines import trough_beam
+from ...statistics import uncertainty
+from ...reports.outputs import LinePlot, ParticleField, ShellField, StructureField, Table, Text, WallField
 
 ROMAN = ("I", "II", "III", "IV", "V", "VI", "VII", "VIII")
 
@@ -162,7 +162,7 @@ def study_outputs(s: dict) -> list:
     """A rig run's headline numbers for a study (coupler/study/): the largest sag with its SE beside
     the closed forms that bracket it, the frames' vertical force and the bulk's load on the belt, and
     the balances of the weights and of the tension."""
-    from . import StudyOutput
+    from .. import StudyOutput
 
     m, cf = s.get("metrics") or {}, (s.get("closed_forms") or {}).get("loaded") or {}
     sag = "largest sag [mm]"

@@ -1,0 +1,1 @@
+from .run import PLUGIN  # noqa: F401

@@ -1,5 +1,5 @@
 """Are re-mixed beds from the bed library as independent as poured ones, and what does the
-library save? (coupler/run/bed_library.py, coupler/scenes/conveyor_beds.py)
+library save? (coupler/run/bed_library.py, coupler/scenes/conveyor/beds.py)
 
 On cases/three_idlers_quick (dem.ranks = 1, one LIGGGHTS run at a time), with a library in
 a temporary folder:

@@ -9,7 +9,7 @@ input settings buy particle-steps per second without changing the answer.
         coupler as committed at that revision (git archive into OUT_DIR), ~2-4 min per run
 
 The inputs are the coupler's own: the conveyor scene's DemScene and undeformed belt wall of
-cases/three_idlers_quick (coupler/scenes/conveyor.py dem_scene, ShellWallProblem.wall), and
+cases/three_idlers_quick (coupler/scenes/conveyor/dem.py dem_scene, ShellWallProblem.wall), and
 the adapter's script builders (adapters/liggghts_scripts.py header, belt_mesh, pour, sample).
 One LIGGGHTS run pours the bed, settles it (dem.settle_time), drops the skirts, starts the belt
 (dem.accelerate_time) and writes a restart without the belt wall. Every variant is then a new
@@ -62,13 +62,13 @@ _DANGER = re.compile(r"^Dangerous builds = (\d+)")
 def scene_inputs(case_dir=CASE):
     """(case, DemScene, {split: facets}) of the conveyor scene: the coupler's own builders."""
     from coupler.case.case import load_case
-    from coupler.scenes import conveyor
+    from coupler.scenes.conveyor import dem as conveyor_dem
     from coupler.scenes.common import ShellWallProblem
     from meshes.belt_geometry import belt_mesh
 
     case = load_case(case_dir)
     b = case["belt"]
-    scene = conveyor.dem_scene(case, conveyor.particle_count(case))
+    scene = conveyor_dem.dem_scene(case, conveyor_dem.particle_count(case))
     bm = belt_mesh(b["width"], b["pitch"], b["spans"], b["troughing_angle_deg"], b["centre_roll"], gap=b["roll_gap"],
                    h=b["element_size"], layer=b["idler_layer"], cell_type=b["cell_type"])
     walls = {}

@@ -28,7 +28,7 @@ s_B from B = 10 beds is itself known to about 1 / sqrt(2 (B - 1)) = 24 % (1 sigm
 
 Writes docs/error_coverage.csv (every bed's value and window error, kind 'bed'; the
 statistics, other kinds), docs/img/error_coverage.png and docs/bed_scatter.csv (the seed
-scene's relative sd between beds, read by typical_scatter in coupler/scenes/conveyor_report.py).
+scene's relative sd between beds, read by typical_scatter in coupler/scenes/conveyor/report.py).
 
     .venv/bin/python benchmarks/error_coverage.py [--beds B] [--keep] [--replot]
         (B = 10: about 15 min on 2 cores; run folders under /tmp/error_coverage, deleted once the

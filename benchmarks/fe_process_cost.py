@@ -34,7 +34,7 @@ SOLVES = 20
 
 def fe_alone():
     from coupler.case.case import load_case
-    from coupler.scenes.conveyor import build_model
+    from coupler.scenes.conveyor.model import build_model
 
     case = load_case(CASE)
     print(f"FE alone, {CASE.name}: start-up and one coupling step's solve ({SOLVES} solves), {REPEAT} rounds")

@@ -27,12 +27,12 @@ ONLY = next((a.split("=", 1)[1] for a in sys.argv[1:] if a.startswith("--only=")
 
 def _belts():
     from coupler.case.case import load_case
-    from coupler.scenes import conveyor
+    from coupler.scenes.conveyor import model as conveyor_model
     from coupler.scenes.pipe import run as pipe_run
 
     pipe = load_case(ROOT / "cases" / "pipe")
     big = load_case(ROOT / "cases" / "three_idlers_quick").replace(belt={"element_size": 0.012, "idler_layer": 0.05})
-    belts = [("cases/pipe", pipe, pipe_run.build_model, False), ("troughed belt, 12 mm", big, conveyor.build_model, True)]
+    belts = [("cases/pipe", pipe, pipe_run.build_model, False), ("troughed belt, 12 mm", big, conveyor_model.build_model, True)]
     return [b for b in belts if ONLY is None or ONLY in b[0]]
 
 

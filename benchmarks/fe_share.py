@@ -22,7 +22,8 @@ RATE = float(sys.argv[1]) if len(sys.argv) > 1 else 6.8e6  # particle-steps/s, 2
 
 def main():
     from coupler.case.case import load_case
-    from coupler.scenes.conveyor import build_model, particle_count
+    from coupler.scenes.conveyor.model import build_model
+    from coupler.scenes.conveyor.dem import particle_count
 
     base = load_case(ROOT / "cases" / "three_idlers")
     print(f"{'spans':>5} {'dofs':>7} {'particles':>9} {'FE set-up s':>11} {'FE solves s':>11} {'DEM s (rate)':>12} {'FE share':>8}")

@@ -2,7 +2,7 @@
 geometries: the seed's scene and three others of different width, trough angle, pitch, speed
 and tension (all with the seed's ST2500 section and bulk).
 
-Per geometry, one case text with the physics only (coupler/scenes/conveyor_fidelity.py
+Per geometry, one case text with the physics only (coupler/scenes/conveyor/fidelity.py
 chooses the rest) is run
   auto        as written (fidelity 'auto');
   auto one-way  the same with coupling.mode pinned to one-way: what the one-way rule rests on;

@@ -3,7 +3,7 @@
 Two kinds of row (docs/studies.md, "Main resistance"):
 
 * FE only (tension, roll diameter, speed): one coupled run's DEM load (RESULTS/nodal_forces.csv, the
-  last window's mean) on the rebuilt FE belt (conveyor.build_model, as coupler/calibrate.py does),
+  last window's mean) on the rebuilt FE belt (coupler/scenes/conveyor/model.py, as coupler/calibrate.py does),
   re-solved per tension (ShellModel.update_tension); the roll diameter enters the indentation model
   only (the FE's rolls are lines); the speed enters the frequencies only (indentation V / 2a, belt
   flexure n V / L), since the case's E' and tan delta hold at every frequency (no master curve: docs/
@@ -39,8 +39,9 @@ sys.path.insert(0, str(ROOT))
 from adapters.interfaces import G  # noqa: E402
 from coupler.baselines import cema  # noqa: E402
 from coupler.case.case import load_case  # noqa: E402
-from coupler.scenes import conveyor_membrane as membrane_check  # noqa: E402
-from coupler.scenes import conveyor, conveyor_energy  # noqa: E402
+from coupler.scenes.conveyor import membrane as membrane_check  # noqa: E402
+from coupler.scenes.conveyor import model as conveyor_model  # noqa: E402
+from coupler.scenes.conveyor import energy as conveyor_energy  # noqa: E402
 
 TENSIONS = (5e3, 7.5e3, 10e3, 15e3, 20e3, 25e3)  # N: the seed rig's 5-25 kN
 DIAMETERS = (0.089, 0.108, 0.133, 0.159, 0.194)  # m: DIN 15207-1's series
@@ -73,7 +74,7 @@ def fe_only(base: Path):
     summary = json.loads((base / "summary.json").read_text())
     mr = summary["main_resistance"]
     q_B, q_G, bulk = mr["q_B_belt_kg_per_m"], mr["q_G_bulk_kg_per_m"], mr["bulk_flexure"]["per_metre_N_per_m"]
-    bm, model = conveyor.build_model(case)
+    bm, model = conveyor_model.build_model(case)
     rows_csv = np.loadtxt(base / "nodal_forces.csv", delimiter=",", skiprows=1)
     if rows_csv.shape[0] != len(bm.mesh.nodes) or np.abs(rows_csv[:, :3] - bm.mesh.nodes).max() > 1e-6:
         raise SystemExit(f"{base}/nodal_forces.csv does not belong to this case's belt mesh")

@@ -2,7 +2,7 @@
 under its self-weight plus the seed's bulk weight spread over the width (mass per area
 raised by A rho_b / B), solved on meshes from coarse to fine. Prints the mid-span sag and
 the middle station's radial roll loads against the finest mesh: what the element-size rule
-of case.fidelity = 'auto' (coupler/scenes/conveyor_fidelity.py) rests on.
+of case.fidelity = 'auto' (coupler/scenes/conveyor/fidelity.py) rests on.
 
     .venv/bin/python benchmarks/mesh_convergence.py      (FE only, about 1 min)
 """
@@ -18,8 +18,8 @@ sys.path.insert(0, str(ROOT))
 
 from coupler.baselines.bearing_loads import bearing_loads  # noqa: E402
 from coupler.case.case import load_case  # noqa: E402
-from coupler.scenes.conveyor import build_model  # noqa: E402
-from coupler.scenes.conveyor_report import mid_sag  # noqa: E402
+from coupler.scenes.conveyor.model import build_model  # noqa: E402
+from coupler.scenes.conveyor.report import mid_sag  # noqa: E402
 
 # (element size in the spans [m], refined layer at the idlers [m]; its elements are a quarter of it)
 MESHES = [(0.2, 0.2), (0.1, 0.1), (0.05, 0.1), (0.05, 0.05), (0.025, 0.1), (0.025, 0.05), (0.0125, 0.05)]

@@ -21,8 +21,8 @@ sys.path.insert(0, str(ROOT))
 
 from coupler.case.case import load_case  # noqa: E402
 from coupler.errors import EngineError  # noqa: E402
-from coupler.scenes import conveyor  # noqa: E402
-from coupler.scenes.conveyor_report import idler_loads, mid_sag  # noqa: E402
+from coupler.scenes.conveyor import model as conveyor_model  # noqa: E402
+from coupler.scenes.conveyor.report import idler_loads, mid_sag  # noqa: E402
 
 TENSIONS = (8e3, 4e3, 3e3, 2.5e3)  # N
 SIZES = (0.18, 0.09, 0.045)  # m
@@ -49,7 +49,7 @@ def solve_trough(case, scales=(1.0,), linear: bool = False) -> list[dict]:
     b, m = case["belt"], case["bulk"]
     a = b["pitch"]
     t = time.perf_counter()
-    bm, model = conveyor.build_model(case)
+    bm, model = conveyor_model.build_model(case)
     # the bulk's weight per metre over the developed width and the belt's own, as one area load
     p = m["cross_section"] * m["bulk_density"] * G / (model.area / (a * b["spans"])) + b["mass_per_area"] * G
 

@@ -24,8 +24,8 @@ from adapters import registry  # noqa: E402
 from adapters.interfaces import ShellMaterial  # noqa: E402
 from coupler.baselines.bearing_loads import bearing_loads  # noqa: E402
 from coupler.case.case import load_case  # noqa: E402
-from coupler.scenes import conveyor  # noqa: E402
-from coupler.scenes.conveyor_report import mid_sag  # noqa: E402
+from coupler.scenes.conveyor import model as conveyor_model  # noqa: E402
+from coupler.scenes.conveyor.report import mid_sag  # noqa: E402
 from meshes.belt_geometry import belt_mesh  # noqa: E402
 
 
@@ -57,7 +57,7 @@ def main(results: Path):
     if rows.shape[0] != len(mesh.nodes) or np.abs(rows[:, :3] - mesh.nodes).max() > 1e-8 * np.ptp(mesh.nodes):
         raise SystemExit(f"{results}/nodal_forces.csv does not belong to this case's belt mesh")
     F = rows[:, 3:6]
-    base = conveyor.section(case)
+    base = conveyor_model.section(case)
     variants = [("as in the case", base)]
     for what in ("D (bending, all)", "A66 (in-plane shear)", "A22 (transverse membrane)", "S (transverse shear)"):
         for f in (0.25, 4.0):
@@ -69,7 +69,7 @@ def main(results: Path):
     mid = bm.n_spans // 2
     out = []
     for name, sec in variants:
-        model = registry.make_structure("dolfinx_shell", mesh, sec, conveyor.supports(case, bm),
+        model = registry.make_structure("dolfinx_shell", mesh, sec, conveyor_model.supports(case, bm),
                                         tension=b["tension"], axis=(1, 0, 0), width=b["width"])
         sol = model.solve(F, self_weight=True)
         empty = model.solve(np.zeros_like(F), self_weight=True)

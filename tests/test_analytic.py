@@ -132,7 +132,7 @@ def test_seed_scene_against_table1(capsys):
     # (this module's convention: Fa1 < 0 = down-slope, its vertical part −Fa1 sin λ is downward)
     implied = ref["Fr2a"] + ref["Fr2b"] + 2 * (ref["Fr1a"] + ref["Fr1b"]) * c30 - 2 * ref["Fa1"] * 0.5
     assert kh["W_total"] == pytest.approx(implied, rel=0.05)
-    from coupler.scenes.conveyor_report import TABLE1_KEYS
+    from coupler.scenes.conveyor.report import TABLE1_KEYS
 
     assert set(TABLE1_KEYS) <= set(b)
     assert tuple(an.SEED_TABLE1["fem_dem"]) == tuple(an.SEED_TABLE1["krause_hettler"]) == TABLE1_KEYS

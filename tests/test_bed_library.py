@@ -1,5 +1,5 @@
 """The bed library (coupler/run/bed_library.py) and the conveyor's use of it
-(coupler/scenes/conveyor_beds.py): the key, atomic entries, broken entries, switching it off
+(coupler/scenes/conveyor/beds.py): the key, atomic entries, broken entries, switching it off
 (small fakes); one real LIGGGHTS + DOLFINx case run twice, the second from the library.
 Every test names its own library folder: tests/conftest.py switches the user's off."""
 import hashlib
@@ -14,7 +14,8 @@ from adapters.interfaces import DemCheckpoint
 from coupler.case.case import load_case
 from coupler.case.sections import is_prime
 from coupler.run import bed_library as bl
-from coupler.scenes import conveyor, conveyor_beds as cb
+from coupler.scenes.conveyor import dem as conveyor_dem
+from coupler.scenes.conveyor import beds as cb
 
 ROOT = Path(__file__).resolve().parents[1]
 QUICK = ROOT / "cases" / "three_idlers_quick" / "case.toml"
@@ -41,7 +42,7 @@ def _case(tmp_path, edits=(), name="c"):
 
 
 def _key(case, wall=None, coupled=False):
-    scene = conveyor.dem_scene(case, conveyor.particle_count(case))
+    scene = conveyor_dem.dem_scene(case, conveyor_dem.particle_count(case))
     stage = cb.SETTLED if coupled else cb.BELT_STARTED
     return bl.family_key(cb.description(case, scene, wall or Wall(), stage, "3.8.0"))
 
@@ -159,7 +160,7 @@ def _source(tmp_path, mode, cache, seed=None):
     if seed:
         edits.append(("[bulk]\n", f"[bulk]\nseed = {seed}\n"))
     case = _case(tmp_path, edits, f"{mode}-{seed}")
-    scene = conveyor.dem_scene(case, conveyor.particle_count(case))
+    scene = conveyor_dem.dem_scene(case, conveyor_dem.particle_count(case))
     return cb.BedSource(case, scene, Wall(), False, "3.8.0")
 
 
@@ -188,7 +189,7 @@ def test_a_bed_source_pours_reads_or_remixes(tmp_path):
 
 def test_a_remix_is_fixed_by_its_seed(tmp_path):
     case = _case(tmp_path)
-    scene = conveyor.dem_scene(case, conveyor.particle_count(case))
+    scene = conveyor_dem.dem_scene(case, conveyor_dem.particle_count(case))
     a, b = cb.remix_plan(1000003, scene), cb.remix_plan(1000033, scene)
     assert a == cb.remix_plan(1000003, scene) and a["shift_m"] != b["shift_m"]
     length = scene.box[0, 1] - scene.box[0, 0]

@@ -15,7 +15,8 @@ import pytest
 from coupler.case.case import load_case
 from coupler.errors import UserError
 from coupler.run import bed_library as bl
-from coupler.scenes import conveyor, conveyor_beds as cb
+from coupler.scenes.conveyor import dem as conveyor_dem
+from coupler.scenes.conveyor import beds as cb
 
 ROOT = Path(__file__).resolve().parents[1]
 QUICK = ROOT / "cases" / "three_idlers_quick" / "case.toml"
@@ -171,7 +172,7 @@ def _conveyor(tmp_path, name, dem_keys):
     (tmp_path / name).mkdir()
     (tmp_path / name / "case.toml").write_text(text)
     case = load_case(tmp_path / name)
-    return case, conveyor.dem_scene(case, conveyor.particle_count(case))
+    return case, conveyor_dem.dem_scene(case, conveyor_dem.particle_count(case))
 
 
 class _Wall:

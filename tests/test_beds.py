@@ -252,7 +252,7 @@ def test_beds_refused_for_a_kind_not_built_for_them(tmp_path):
 
 # --------------------------------------------------------------------------- one bed says so
 def test_typical_scatter_from_the_measurement_or_the_benchmarks_file(tmp_path):
-    from coupler.scenes.conveyor_report import typical_scatter
+    from coupler.scenes.conveyor.report import typical_scatter
 
     t = typical_scatter(tmp_path / "none.csv")
     assert t["Fr3a"]["relative_sd"] == 0.023 and t["sag_mid_span"]["relative_sd"] == 0.018
@@ -268,7 +268,7 @@ def test_typical_scatter_from_the_measurement_or_the_benchmarks_file(tmp_path):
 
 def test_table1_only_for_the_seed_geometry():
     from coupler.baselines import analytic
-    from coupler.scenes.conveyor_report import seed_scene_differences
+    from coupler.scenes.conveyor.report import seed_scene_differences
 
     case = {"belt": {"width": 0.8, "pitch": 1.0, "troughing_angle_deg": 30.0, "centre_roll": 0.315,
                      "tension": 10e3, "speed": 2.0}, "bulk": {"cross_section": 0.07, "bulk_density": 1400.0}}
@@ -281,7 +281,7 @@ def test_table1_only_for_the_seed_geometry():
     t = analytic.baseline_table({})
     assert "Table 1" in analytic.format_baseline_table(t, analytic.SEED_TABLE1["fem_dem"])
     # the report's table: Table 1's columns and the one line saying why they are gone
-    from coupler.scenes.conveyor_page import bearing_table
+    from coupler.scenes.conveyor.page import bearing_table
 
     s = {"bearing_loads_middle_station_N": analytic.SEED_TABLE1["fem_dem"], "baselines": {
         "seed_table1_N": analytic.SEED_TABLE1, "seed_table1_applies": False,

@@ -58,7 +58,7 @@ def test_bearing_loads_and_sag_carry_standard_errors(run):
 def test_one_bed_says_its_error_bars_are_its_window_only(run):
     """dem.beds = 1: every error bar is labelled as this bed's window's, and the
     measured scatter between beds is quoted beside it; the seed's own scene shows Table 1."""
-    from coupler.scenes.conveyor_report import typical_scatter
+    from coupler.scenes.conveyor.report import typical_scatter
 
     out, s = run
     assert s["error_bars"] == "this bed's window only" and s["standard_errors"]["meaning"].startswith(s["error_bars"])
@@ -91,7 +91,7 @@ def test_flexure_resistance_of_the_sagging_belt(run):
 
 
 def test_main_resistance_parts_sum_and_din_equivalent(run):
-    """summary.json's main_resistance (coupler/scenes/conveyor_energy.py, docs/energy.md): every part
+    """summary.json's main_resistance (coupler/scenes/conveyor/energy.py, docs/energy.md): every part
     positive and finite with a DEM error bar far below it (a window's mean); the rubber data's range
     brackets the nominal; the sum is the parts'; f = sum / (g (2 q_B + q_G)) with the report's line
     masses. Band for f: the carrying strand's indentation, belt and bulk flexure lie between
@@ -145,7 +145,7 @@ def test_wing_roll_symmetry(run):
     # of what a bed's packing gives (the measured scatter between six beds of this very case,
     # MEASURED_SCATTER; 5 % flat was inside it: this bed's rigid-wall window is 7 % asymmetric on
     # the outer wings), or the scene's acceptance bound of 5 % where that is larger.
-    from coupler.scenes.conveyor_report import MEASURED_SCATTER as sd
+    from coupler.scenes.conveyor.report import MEASURED_SCATTER as sd
 
     b = s["bearing_loads_middle_station_N"]
     for key, rel in s["metrics"]["wing_symmetry"].items():

@@ -1,4 +1,4 @@
-"""The pour is not the load (coupler/scenes/conveyor_load.py), with the real engines: the reduced
+"""The pour is not the load (coupler/scenes/conveyor/load.py), with the real engines: the reduced
 seed conveyor poured at 1.25 x its DIN 22101 capacity (30 deg surcharge) spills 2.6 % of its
 particles over the edges when the skirts drop at the belt start (docs/stability.md, map 7).
 That spill is the set-up's: the run is not refused for it, the running belt's bed is topped up,
@@ -15,7 +15,7 @@ from coupler.baselines import analytic
 from coupler.case.case import load_case
 from coupler.run import runner
 from coupler.run.run_folder import RunFolder
-from coupler.scenes import conveyor_load
+from coupler.scenes.conveyor import load as conveyor_load
 
 QUICK = ROOT / "cases" / "three_idlers_quick"
 

@@ -9,8 +9,9 @@ import pytest
 
 from conftest import ROOT, run_case_to
 from coupler.case.case import load_case
-from coupler.scenes import conveyor, conveyor_fidelity as cf
-from coupler.scenes.conveyor_report import TABLE1_KEYS, idler_loads, mid_sag
+from coupler.scenes.conveyor import model as conveyor_model
+from coupler.scenes.conveyor import fidelity as cf
+from coupler.scenes.conveyor.report import TABLE1_KEYS, idler_loads, mid_sag
 
 QUICK = ROOT / "cases" / "three_idlers_quick"
 
@@ -24,7 +25,7 @@ def _case(tmp_path, belt_lines: str = "", text=None, name="c"):
 
 
 def _fe_sags(case, model_name, lam):
-    bm, model = conveyor.build_model(case.replace(belt={"shell_model": model_name}))
+    bm, model = conveyor_model.build_model(case.replace(belt={"shell_model": model_name}))
     f = cf.analytic_load(bm.mesh, case)
     return bm, [model.solve(f * s) for s in lam]
 
@@ -37,7 +38,7 @@ def test_the_nonlinear_belt_is_the_linear_one_at_small_sag(model_name):
     take-up every station is held along the belt: that linear problem differs from the scene's linear
     belt (end stations free) by the in-plane restraint alone, measured 7e-4 of the sag."""
     case = load_case(QUICK).replace(belt={"shell_model": model_name})
-    bm, model = conveyor.build_model(case)
+    bm, model = conveyor_model.build_model(case)
     f = cf.analytic_load(bm.mesh, case)
     a = case["belt"]["pitch"]
     sag = lambda sol: mid_sag(bm.mesh, sol.u, a)  # noqa: E731
@@ -49,7 +50,7 @@ def test_the_nonlinear_belt_is_the_linear_one_at_small_sag(model_name):
             la, na = idler_loads(lin.reactions, bm.mesh.nodes, bm), idler_loads(nl.reactions, bm.mesh.nodes, bm)
             top = max(abs(la[k]) for k in TABLE1_KEYS)
             assert max(abs(na[k] - la[k]) for k in TABLE1_KEYS) < 1e-4 * top
-            _, scene_linear = conveyor.build_model(case.replace(belt={"shell_model": "linear"}))
+            _, scene_linear = conveyor_model.build_model(case.replace(belt={"shell_model": "linear"}))
             assert abs(sag(lin) / sag(scene_linear.solve(f * lam)) - 1) < (2e-3 if model_name.endswith("take_up") else 1e-12)
     assert rel[0] < 1e-4 and 5 < rel[1] / rel[0] < 20, rel
 
@@ -73,7 +74,7 @@ def test_auto_chooses_the_nonlinear_belt_where_the_run_may_pass_the_linear_range
 def _fe_answer(case, model_name):
     """(idler loads, sag) of the FE belt alone under the fidelity's analytic bulk load and its weight."""
     c = case.replace(belt={"shell_model": model_name})
-    bm, model = conveyor.build_model(c)
+    bm, model = conveyor_model.build_model(c)
     sol = model.solve(cf.analytic_load(bm.mesh, c), self_weight=True)
     return idler_loads(sol.reactions, bm.mesh.nodes, bm), mid_sag(bm.mesh, sol.u, c["belt"]["pitch"])
 

@@ -219,12 +219,12 @@ def test_cover_damping_keys():
     assert e.value.key == "belt_section.cord_pitch"
 
 
-# ------------------------------------------------------------------ the conveyor's wiring (coupler/scenes/conveyor_energy.py)
+# ------------------------------------------------------------------ the conveyor's wiring (coupler/scenes/conveyor/energy.py)
 def test_station_indentation_of_consistent_nodal_loads_is_the_closed_form():
     """Uniform line loads given as the FE gives them (consistent P2 nodal forces: 1/6, 4/6, 1/6 per
     edge) come back as the uniform load, and each roll as C_W tan d F^(4/3) h^(1/3) / (E^(1/3) D^(2/3)
     B^(1/3)) (round-off)."""
-    from coupler.scenes import conveyor_energy as ce
+    from coupler.scenes.conveyor import energy as ce
 
     rolls, want = [], 0.0
     for F, B, n_el in ((757.0, 0.315, 6), (286.0, 0.234, 4), (286.0, 0.234, 4)):
@@ -242,7 +242,7 @@ def test_station_indentation_of_consistent_nodal_loads_is_the_closed_form():
 
 def test_loss_factors_mix_rubber_and_carcass_and_vanish_without_loss():
     from coupler.case import belt_section as bs
-    from coupler.scenes import conveyor_energy as ce
+    from coupler.scenes.conveyor import energy as ce
 
     sec = bs.section_from_case({"preset": "ST2500"}, {"thickness": None, "mass_per_area": 33.0})
     sh = ce.rubber_shares(sec, 7e6, 0.49)
@@ -258,7 +258,7 @@ def test_flexure_strips_of_a_gauss_grid_give_the_grid_result():
     """Points of a structured mesh (cells of 3 x 3 Gauss points, the beam curvature along x, uniform
     across) regrouped into lines across: the same F' as belt_flexure.resistance on the (n_x, n_s, 8)
     grid (round-off), with the shear group apart and not in per_metre."""
-    from coupler.scenes import conveyor_energy as ce
+    from coupler.scenes.conveyor import energy as ce
 
     a, width, nx, ns = 1.0, 0.5, 40, 5
     g, gw = np.polynomial.legendre.leggauss(3)
@@ -293,7 +293,7 @@ def test_flexure_strips_of_a_gauss_grid_give_the_grid_result():
 
 def test_lines_with_their_own_points_sum_to_the_lines_one_at_a_time():
     """One call over lines that each keep their own x and weights (how the flexure of every window
-    sample is batched, coupler/scenes/conveyor_energy.py) equals the sum of one call per line, in
+    sample is batched, coupler/scenes/conveyor/energy.py) equals the sum of one call per line, in
     every reported part (round-off: 1e-12)."""
     rng = np.random.default_rng(3)
     a, nx, ns = 2.0, 48, 6
@@ -318,7 +318,7 @@ def test_lines_with_their_own_points_sum_to_the_lines_one_at_a_time():
 
 
 def test_main_resistance_text_and_rows():
-    from coupler.scenes import conveyor_resistance as mr
+    from coupler.scenes.conveyor import resistance as mr
 
     block = {"indentation": {"per_metre_N_per_m": 10.0, "per_metre_se_N_per_m": 0.1, "rubber_range_N_per_m": [3.0, 18.0]},
              "belt_flexure": {"per_metre_N_per_m": 3.0, "per_metre_se_N_per_m": 0.02, "rubber_range_N_per_m": [1.0, 5.0]},

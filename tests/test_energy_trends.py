@@ -1,4 +1,4 @@
-"""The main resistance's designer trends on the real FE belt (DOLFINx; coupler/scenes/conveyor_energy.py,
+"""The main resistance's designer trends on the real FE belt (DOLFINx; coupler/scenes/conveyor/energy.py,
 MainResistance.fe_parts, as benchmarks/main_resistance_study.py uses it): the seed's quick case
 under the belt's own weight (no DEM), re-solved per tension.
 
@@ -18,7 +18,8 @@ import numpy as np
 import pytest
 
 from coupler.case.case import load_case
-from coupler.scenes import conveyor, conveyor_energy
+from coupler.scenes.conveyor import model as conveyor_model
+from coupler.scenes.conveyor import energy as conveyor_energy
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -26,7 +27,7 @@ ROOT = Path(__file__).resolve().parents[1]
 @pytest.fixture(scope="module")
 def belt():
     case = load_case(ROOT / "cases" / "three_idlers_quick")
-    bm, model = conveyor.build_model(case)
+    bm, model = conveyor_model.build_model(case)
     return case, model, conveyor_energy.MainResistance(case, bm, model)
 
 

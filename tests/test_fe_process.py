@@ -50,10 +50,10 @@ def test_the_engine_process_answers_bit_for_bit_as_in_process(tmp_path):
     membrane forces, strains, error-bar samples and tension update give identical float64 bits (the
     exchange is .npz and pickle, no text rounding), and the step's files are in the engine's folder."""
     need("dolfinx")
-    from coupler.scenes import conveyor
+    from coupler.scenes.conveyor import model as conveyor_model
 
-    bm, local = conveyor.build_model(_case(process="in_process"))
-    bm2, remote = conveyor.build_model(_case(), tmp_path / "fe")
+    bm, local = conveyor_model.build_model(_case(process="in_process"))
+    bm2, remote = conveyor_model.build_model(_case(), tmp_path / "fe")
     try:
         assert isinstance(remote, RemoteStructure) and remote.n_dofs == local.n_dofs
         F = _load(bm)
@@ -81,9 +81,9 @@ def test_the_coupler_side_never_imports_the_fe_engine():
     the coupler (a fresh interpreter: this one has them from other tests)."""
     need("dolfinx")
     code = ("import sys, numpy as np; sys.path.insert(0, %r)\n"
-            "from coupler.case.case import load_case\nfrom coupler.scenes import conveyor\n"
+            "from coupler.case.case import load_case\nfrom coupler.scenes.conveyor import model as conveyor_model\n"
             "import adapters.registry as r; r.versions()\n"
-            "bm, m = conveyor.build_model(load_case(%r)); m.solve(np.zeros_like(bm.mesh.nodes), True)\n"
+            "bm, m = conveyor_model.build_model(load_case(%r)); m.solve(np.zeros_like(bm.mesh.nodes), True)\n"
             "m.membrane_forces(m.solve(None, True)); m.close()\n"
             "print(sorted({k.split('.')[0] for k in sys.modules} & {'dolfinx', 'petsc4py', 'mpi4py', 'ufl', 'basix'}))"
             % (str(ROOT), str(CASE)))
@@ -145,10 +145,10 @@ def test_the_engine_runs_under_mpirun(tmp_path):
     process) and answers as the singleton does."""
     need("mpirun")
     need("dolfinx")
-    from coupler.scenes import conveyor
+    from coupler.scenes.conveyor import model as conveyor_model
 
-    bm, direct = conveyor.build_model(_case(), tmp_path / "a")
-    bm, launched = conveyor.build_model(_case(launcher="mpirun"), tmp_path / "b")
+    bm, direct = conveyor_model.build_model(_case(), tmp_path / "a")
+    bm, launched = conveyor_model.build_model(_case(launcher="mpirun"), tmp_path / "b")
     try:
         names = [open(f"/proc/{p}/comm").read().strip() for p in _descendants(os.getpid()) if os.path.exists(f"/proc/{p}")]
         assert "mpirun" in names, names
@@ -170,13 +170,13 @@ def test_the_fe_engine_on_two_ranks_answers_as_on_one(tmp_path, scene):
     need("mpirun")
     need("dolfinx")
     from coupler.case.case import load_case
-    from coupler.scenes import conveyor
+    from coupler.scenes.conveyor import model as conveyor_model
     from coupler.scenes.pipe import run as pipe_run
 
     if scene.startswith("pipe"):
         case, build = load_case(ROOT / "cases" / "pipe_quick"), pipe_run.build_model
     else:
-        case, build = _case().replace(belt={"shell_model": scene.split()[1]}), conveyor.build_model
+        case, build = _case().replace(belt={"shell_model": scene.split()[1]}), conveyor_model.build_model
     mesh, one = build(case, tmp_path / "one")
     mesh, two = build(case.replace(fe={"ranks": 2, "launcher": "mpirun"}), tmp_path / "two")
     try:

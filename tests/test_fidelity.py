@@ -10,7 +10,7 @@ from adapters.interfaces import RAYLEIGH_LIMIT, rayleigh_time
 from conftest import ROOT, module_run
 from coupler.case.case import load_case
 from coupler.errors import CaseError
-from coupler.scenes import conveyor_fidelity
+from coupler.scenes.conveyor import fidelity as conveyor_fidelity
 from coupler.case.schema import AUTO, Key, Section, validate
 
 SEED = (ROOT / "cases" / "auto_seed" / "case.toml").read_text()
@@ -79,7 +79,7 @@ def test_seed_choices_and_their_reasons(tmp_path):
 def test_a_taut_belt_runs_one_way(tmp_path):
     # 60 kN: the predicted sag falls below 0.3 particle radius, where one-way is within 2 %
     case = load_case(write(tmp_path, with_keys(SEED, belt__tension="6.0e4")))
-    from coupler.scenes.conveyor import build_model
+    from coupler.scenes.conveyor.model import build_model
 
     assert conveyor_fidelity.predicted_fe_sag(case, build_model) < 0.3 * case["bulk"]["radius"]
     assert case["coupling"]["mode"] == "one-way" and case["coupling"]["startup"] == "rigid"

@@ -1,4 +1,4 @@
-"""auto's room for the coupling iterations on a moving bed (coupler/scenes/conveyor_fidelity.py
+"""auto's room for the coupling iterations on a moving bed (coupler/scenes/conveyor/fidelity.py
 iterations_for_gain): the gain J = m' v^2 / T of the coupling map leaves 1 - w (1 - J) of the error
 per update, so a fast belt needs more updates for the reduction the room of MAX_ITERATIONS gives at
 J = 0 (0.3 per update, 4 updates beside the first iteration and one held wall). The scene corpus's
@@ -8,7 +8,7 @@ import math
 
 import pytest
 
-from coupler.scenes import conveyor_fidelity as cf
+from coupler.scenes.conveyor import fidelity as cf
 
 
 def test_a_resting_or_slow_bed_keeps_the_measured_room():

@@ -1,5 +1,5 @@
 """Membrane stress recovery of the shell (ShellModel.membrane_forces) and the low-tension
-check of the conveyor scene (coupler/scenes/conveyor_membrane.py).
+check of the conveyor scene (coupler/scenes/conveyor/membrane.py).
 
 Closed forms: a flat strip L x b pulled by a dead end traction T has N11 = T/b, N22 = N12 = 0
 everywhere - with a coupling B != 0 too (a simply supported strip under a mid-surface load
@@ -25,10 +25,10 @@ import numpy as np
 import pytest
 
 from adapters.dolfinx_shell import ShellMaterial, ShellModel, Support
-from coupler.scenes import conveyor_membrane as membrane_check
+from coupler.scenes.conveyor import membrane as membrane_check
 from coupler.case.case import load_case
 from coupler.errors import StabilityError
-from coupler.scenes import conveyor
+from coupler.scenes.conveyor import model as conveyor_model
 from meshes.plate_geometry import plate_mesh
 
 from conftest import ROOT
@@ -116,7 +116,7 @@ def test_prestress_alone():
 @pytest.fixture(scope="module")
 def seed_belt():
     case = load_case(ROOT / "cases" / "three_idlers_quick")
-    bm, model = conveyor.build_model(case)
+    bm, model = conveyor_model.build_model(case)
     m = case["bulk"]
     p = m["cross_section"] * m["bulk_density"] * 9.81 / (model.area / (case["belt"]["pitch"] * case["belt"]["spans"]))
     return case, bm, model, model.area_load((0.0, 0.0, -p))

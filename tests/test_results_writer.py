@@ -36,7 +36,7 @@ OWN_FILES = {
     "run/run_folder.py": "the run folder's lock and the space kept for the last record",
     "run/runner.py": "the copy of the case and case_used.toml, the fatal-signal trace",
     "run/supervisor.py": "the watcher's copy of the child's output (run.log)",
-    "scenes/conveyor_beds.py": "the bed library's candidate restart set aside in the run folder (an engine file)",
+    "scenes/conveyor/beds.py": "the bed library's candidate restart set aside in the run folder (an engine file)",
     "study/": "`coupler study`, a command of its own over many runs: its runs' cases and states, study.csv, the "
               "charts, study.html, Slurm scripts",
 }

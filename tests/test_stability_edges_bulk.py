@@ -152,7 +152,7 @@ def test_the_spill_guard_speaks_before_the_lost_guard():
 
 
 def test_a_load_that_spilled_while_the_bed_slumped_runs_on():
-    # the pour and the bed's slump are the set-up's (coupler/scenes/conveyor_load.py): 2.6 % gone over the edges
+    # the pour and the bed's slump are the set-up's (coupler/scenes/conveyor/load.py): 2.6 % gone over the edges
     # before the loop, none falling in the window, is not judged; the scene reports the load carried
     res, _ = run_loop(SpillingDem(0, inserted=102), K, max_iterations=2, lost_reference=100,
                       spill_fraction_limit=0.01, lost_fraction_limit=0.5)

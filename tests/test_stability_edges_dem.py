@@ -2,7 +2,7 @@
 time-step limit (adapters/interfaces.py RAYLEIGH_LIMIT, measured by benchmarks/stability/
 timestep.py), one mesh swap's kick and relaxation (coupler/preflight/swap_limits.py and dem.max_jump's
 maximum, benchmarks/stability/swaps.py), and the linear shell's sag range (coupler/scenes/
-conveyor.py LINEAR_SAG_RATIO, charted by benchmarks/stability/linear_shell.py). The committed
+conveyor/model.py LINEAR_SAG_RATIO, charted by benchmarks/stability/linear_shell.py). The committed
 constants must be the ones the maps measured (docs/stability/*_limit.json)."""
 import csv
 import json
@@ -186,7 +186,7 @@ def test_max_jump_past_the_keys_maximum_is_refused(tmp_path):
 # --- linear shell ---------------------------------------------------------------------------
 
 def test_the_enforced_sag_ratio_is_the_charted_one():
-    from coupler.scenes.conveyor import LINEAR_SAG_RATIO
+    from coupler.scenes.conveyor.model import LINEAR_SAG_RATIO
 
     edge = _limit("linear_shell")
     assert LINEAR_SAG_RATIO == pytest.approx(edge["closed_idler_sag_ratio"], abs=1e-5)

@@ -259,6 +259,54 @@ def test_imports_run_one_way_down_the_rooms():
     assert waiting == WAITING, f"no longer imported, remove from WAITING: {sorted(WAITING - waiting)}"
 
 
+# --------------------------------------------------------------------------- every scene a package
+# A scene that borrows another scene's module instead of a shared one, with why (each must still be
+# there: the test says when one has gone)
+BORROWED = {("coupler.scenes.pouch.dem", "coupler.scenes.pipe.dem"): "the pipe's particle material and pour fraction",
+            ("coupler.scenes.pouch.run", "coupler.scenes.pipe.run"): "the pipe's forming strain of a curved belt",
+            ("coupler.scenes.pouch.schema", "coupler.scenes.pipe.schema"): "the pipe's [belt] and [dem] sections"}
+
+
+def test_every_scene_is_a_package_with_its_plugin():
+    """Each name the registry loads is a package of coupler/scenes/ whose __init__.py assigns PLUGIN, every
+    package there is one of them, and no module beside them (what scenes share) is a plug-in."""
+    from coupler import scenes
+
+    here = ROOT / "scenes"
+    packages = sorted(p.parent.name for p in here.glob("*/__init__.py"))
+    assert packages == sorted(scenes._MODULES), f"packages {packages}, registered {sorted(scenes._MODULES)}"
+
+    def assigns_plugin(path):
+        return any(isinstance(n, ast.Assign) and any(isinstance(t, ast.Name) and t.id == "PLUGIN" for t in n.targets)
+                   for n in ast.parse(path.read_text()).body)
+
+    assert all(assigns_plugin(here / name / "__init__.py") for name in packages)
+    assert not [p.name for p in here.glob("*.py") if assigns_plugin(p)], "a plug-in outside a scene package"
+    assert {s.kind for s in registry().values()} == set(registry())
+
+
+def test_no_scene_imports_another_scenes_modules():
+    """What two scenes share is a module beside them (common.py, bed_keys.py, bed_fidelity.py, ...), not one
+    scene's internals imported by another (BORROWED names the ones left)."""
+    from coupler import scenes
+
+    def scene_of(module):
+        parts = module.split(".")
+        return parts[2] if len(parts) > 2 and parts[:2] == ["coupler", "scenes"] and parts[2] in scenes._MODULES else None
+
+    bad, borrowed = [], set()
+    for m, edges in import_graph().items():
+        for t, line in edges.items():
+            a, b = scene_of(m), scene_of(t)
+            if a and b and a != b:
+                if (m, t) in BORROWED:
+                    borrowed.add((m, t))
+                    continue
+                bad.append(f"coupler/{_rel(m)}:{line} imports {t}")
+    assert not bad, "a scene importing another scene's modules (move what they share beside them):\n" + "\n".join(bad)
+    assert borrowed == set(BORROWED), f"no longer imported, remove from BORROWED: {sorted(set(BORROWED) - borrowed)}"
+
+
 def test_no_import_cycle_even_inside_functions():
     graph = import_graph()
     found = cycles(graph)
@@ -337,7 +385,7 @@ def scene_words() -> frozenset:
     """The names the scenes give their outputs: every StudyOutput a plug-in names (an empty summary names
     them all but the per-roll ones), each scene's history sag, the files of its figures, the conveyor's
     Table 1 keys, and SCENE_OUTPUT_WORDS."""
-    from coupler.scenes.conveyor_report import TABLE1_KEYS
+    from coupler.scenes.conveyor.report import TABLE1_KEYS
 
     words = set(SCENE_OUTPUT_WORDS) | set(TABLE1_KEYS)
     for scene in registry().values():

@@ -14,7 +14,7 @@ import pytest
 
 from adapters.dolfinx_shell import ShellMaterial, ShellModel
 from coupler.baselines import trough_beam as tb
-from coupler.scenes.rig import supports
+from coupler.scenes.rig.model import supports
 from meshes.belt_geometry import belt_mesh
 
 L, B, T, P = 1.5, 0.8, 10e3, 2000.0  # m, m, N, Pa

@@ -44,8 +44,8 @@ SCHEMES = (("constant", 1.0), ("aitken", 0.8))  # (coupling.relaxation, relaxati
 MAX_ITERATIONS = 6
 BULK_LINE_MASS = 0.07 * 1400.0  # kg/m: the case's bulk.cross_section x bulk.bulk_density
 PITCH = 1.0  # m, the case's belt.pitch
-LINEAR_SAG_RATIO = sag_ratio_limit(0.01, "idler")  # the conveyor's linear-range stop (coupler/scenes/conveyor.py)
-# The low-tension map's stop (coupler/scenes/conveyor_membrane.py, docs/stability/low_tension_limit.json): below it
+LINEAR_SAG_RATIO = sag_ratio_limit(0.01, "idler")  # the conveyor's linear-range stop (coupler/scenes/conveyor/model.py)
+# The low-tension map's stop (coupler/scenes/conveyor/membrane.py, docs/stability/low_tension_limit.json): below it
 # the tool ends a run of this case in iteration 1. It landed while this map ran; the rows below
 # it that iterated were measured before and keep what the coupling itself did there.
 MEMBRANE_STOP_BELOW_N = 5377.0
@@ -89,7 +89,7 @@ def outcome(summary: dict, stderr: str) -> str:
     if summary.get("status") == "done":
         return summary.get("ended_by", "done")
     err = summary.get("error", "") or stderr
-    if "turns compressive" in err:  # coupler/scenes/conveyor_membrane.py, the low-tension map's stop
+    if "turns compressive" in err:  # coupler/scenes/conveyor/membrane.py, the low-tension map's stop
         return "stopped: membrane compression"
     if "diverges" in err:
         return "stopped: diverging"
@@ -242,7 +242,7 @@ def plot(png: Path, rows: list[dict]) -> None:
     handles = [plt.Line2D([], [], marker="s", ls="", color=col, markersize=10, label=k) for k, col in COLOURS.items()]
     fig.legend(handles=handles, loc="upper center", ncol=6, fontsize=8, bbox_to_anchor=(0.5, 0.965))
     fig.text(0.01, 0.005, f"* run before the membrane-compression stop existed: the tool now ends runs below "
-             f"{MEMBRANE_STOP_BELOW_N / 1e3:.1f} kN in iteration 1 (coupler/scenes/conveyor_membrane.py). J from the first "
+             f"{MEMBRANE_STOP_BELOW_N / 1e3:.1f} kN in iteration 1 (coupler/scenes/conveyor/membrane.py). J from the first "
              "update (the same run for both schemes), error bar 2 x noise.", fontsize=7)
     fig.suptitle(TITLE, y=0.995, fontsize=11)
     fig.tight_layout(rect=(0, 0.015, 1, 0.94))

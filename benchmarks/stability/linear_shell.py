@@ -12,7 +12,7 @@ sliding other end, loaded by q per unit length; sag ratio s = q L / (8 T). Per s
                            the rolls is not fixed (a Lagrangian strip cannot slide over a support)
 The FE sweep checks the closed forms (nonlinear FE = exact, linear FE = the closed form's
 prediction); the tool enforces the idler case (the conveyor's take-up tension acts at the
-idlers), coupler/scenes/conveyor.py LINEAR_SAG_RATIO.
+idlers), coupler/scenes/conveyor/model.py LINEAR_SAG_RATIO.
 """
 from __future__ import annotations
 
@@ -95,7 +95,7 @@ def limit(rows):
             "closed_dead_end_sag_ratio": round(sv.sag_ratio_limit(TOL, "dead_end"), 5),
             "closed_mid_sag_ratio": round(sv.sag_ratio_limit(TOL, "mid"), 5),
             "closed_idler_sag_ratio": round(sv.sag_ratio_limit(TOL, "idler"), 5),
-            "enforced": "closed_idler_sag_ratio (coupler/scenes/conveyor.py LINEAR_SAG_RATIO)",
+            "enforced": "closed_idler_sag_ratio (coupler/scenes/conveyor/model.py LINEAR_SAG_RATIO)",
             "worst_fe_nonlinear_vs_exact": float(max(abs(r["fe_nonlinear_vs_exact"]) for r in rows))}
 
 

@@ -11,7 +11,7 @@ tension). Loads:
             (vertical, 1.2 kPa): always, and at troughing angles 20, 35 and 45 deg too
   uniform, station_mesh x 2   the same at 30 deg with elements half as long at the idlers
             (the compression peaks over the roll gap next to a station: how much the edge moves)
-Self-weight in every solve. Per tension (coupler/scenes/conveyor_membrane.py): the smallest principal
+Self-weight in every solve. Per tension (coupler/scenes/conveyor/membrane.py): the smallest principal
 membrane force along the belt and across it and where, the overall smallest principal
 force, the mid-span sag, the check's verdict.
 """
@@ -54,11 +54,11 @@ def dem_load(mesh):
 
 
 def sweep(case, label, load, tensions=TENSIONS) -> list[dict]:
-    from coupler.scenes import conveyor_membrane as membrane_check
-    from coupler.scenes import conveyor
-    from coupler.scenes.conveyor_report import mid_sag
+    from coupler.scenes.conveyor import membrane as membrane_check
+    from coupler.scenes.conveyor import model as conveyor_model
+    from coupler.scenes.conveyor.report import mid_sag
 
-    bm, model = conveyor.build_model(case)
+    bm, model = conveyor_model.build_model(case)
     F = load(model, bm.mesh)
     if F is None:
         return []
@@ -115,7 +115,7 @@ def crossing(rs, level=lambda r: 0.0) -> float | None:
 
 
 def limit(rows) -> dict:
-    from coupler.scenes import conveyor_membrane as mc
+    from coupler.scenes.conveyor import membrane as mc
 
     series = _series(rows)
     seed = SEED if SEED in series else "uniform 30deg"
@@ -132,7 +132,7 @@ def limit(rows) -> dict:
     for k, rs in series.items():
         if k != seed:
             out[f"compression_below_tension_N ({k})"] = round(crossing(rs) or math.nan, 0)
-    out["rule"] = (f"coupler/scenes/conveyor_membrane.py: warning when the smallest principal membrane force along the belt is "
+    out["rule"] = (f"coupler/scenes/conveyor/membrane.py: warning when the smallest principal membrane force along the belt is "
                    f"below -{mc.FLOOR_FRACTION:g} x N0 (N0 = tension / width), StabilityError below "
                    f"-{mc.ERROR_FRACTION:g} x N0; across-belt compression (the wing rolls' inward push at the "
                    "stations) is recorded, not judged")
@@ -140,7 +140,7 @@ def limit(rows) -> dict:
 
 
 def plot(png: Path, rows) -> None:
-    from coupler.scenes import conveyor_membrane as mc
+    from coupler.scenes.conveyor import membrane as mc
 
     plt = pyplot()
     series = _series(rows)

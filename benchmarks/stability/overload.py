@@ -1,7 +1,7 @@
 """Stability map "overload": how much load before material spills over the belt's edges?
 
 The conveyor scene refuses a bulk.cross_section above the DIN 22101 capacity of its trough
-with a 30 deg surcharge (coupler/scenes/conveyor.py). Swept: the load cross-section of the
+with a 30 deg surcharge (coupler/scenes/conveyor/schema.py). Swept: the load cross-section of the
 reduced seed conveyor (cases/three_idlers_quick, one-way) as a fraction of that capacity,
 up to 1.0 through the CLI as a user would; above it the pre-run refusal is bypassed here
 only, by running a case validated at the capacity whose cross-section is raised after

@@ -34,7 +34,7 @@ CASE = ROOT / "cases" / "three_idlers_quick"
 LOADS = ("Fr1a", "Fr1b", "Fr2a", "Fr2b")
 SEED = 15485863  # the case's bulk.seed
 # More beds at the case's modulus: how much one run's loads differ from another's by the bed's
-# random packing alone, which a window's standard error does not contain (conveyor_report.py).
+# random packing alone, which a window's standard error does not contain (conveyor/report.py).
 SEEDS = (67867967, 86028121)  # primes; 32452843 is the adapter's size-distribution seed
 # Combined errors a load may differ from the stiffest run's: the worst of four loads passes 2.0 by
 # chance alone 17 % of the time; 2.5 is the 5 % level for the worst of four (Sidak: 1.27 % each).

@@ -16,7 +16,7 @@ a belt update moves most of the wall away from the bed, and the loop's steadines
 windows still in a transient. So both checks warn, not refuse — and a relax time shorter than
 the measured relaxation is only noted while that test is on (dem.steady_wait_windows > 0): it
 then costs at most a discarded window. A one-way case never swaps. A relax time fidelity 'auto'
-chose is not noted: its reason already says why it is what it is (conveyor_fidelity._relax_time).
+chose is not noted: its reason already says why it is what it is (scenes/bed_fidelity.py _relax_time).
 """
 from __future__ import annotations
 

@@ -13,7 +13,7 @@ date, the particle count, the restart's size and SHA-256) and ``last_used`` (emp
 when a run last read or wrote the entry, so a reader never rewrites bed.json). ``family`` is
 the SHA-256 of the description without the seed: every seed of one bed family lives under it,
 so a run whose seed has no entry could re-mix another seed's bed
-(coupler/scenes/conveyor_beds.py: measured not as good as a pour, so only on request) instead
+(coupler/scenes/conveyor/beds.py: measured not as good as a pour, so only on request) instead
 of pouring.
 
 An entry is written aside (a hidden temporary folder beside it) and renamed into place,

@@ -24,7 +24,7 @@ def phase_of(label: str) -> str:
         return "windows"
     if label == "relax" or label.endswith("swap"):  # "swap", "belt start" excluded above, "quad9 swap"
         return "relax+swaps"
-    if label == "re-mix":  # a bed from the bed library made another seed's (coupler/scenes/conveyor_beds.py)
+    if label == "re-mix":  # a bed from the bed library made another seed's (coupler/scenes/conveyor/beds.py)
         return "re-mix"
     return "snapshots"  # `run 0` of a particle snapshot (check, final, settled) and anything else
 

@@ -1,11 +1,13 @@
-"""Scenes as plug-ins: one module per ``case.kind``.
+"""Scenes as plug-ins: one package per ``case.kind``, its modules by role (schema, dem, model or
+geometry, run, report, fidelity), what scenes share beside them (common.py, bed_keys.py,
+bed_fidelity.py, poured_bed.py, belt_output.py).
 
-Each scene module defines ``PLUGIN = Scene(...)``: its own case sections (schema), its
+Each scene package's ``__init__.py`` defines ``PLUGIN = Scene(...)``: its own case sections (schema), its
 consistency checks, and ``run`` (build the coupled problem, hand it to the one loop in
 ``coupler/coupling/fixed_point.py``, write its report), and every fact of its kind the rest
 of the coupler asks for (the pre-flight's bed pressure and sizes, its seed, its picture, its
 report's tables, charts and figures, what its independent beds combine, its study's outputs).
-Adding a scene is one module and one line in ``_MODULES``; nothing outside this folder
+Adding a scene is one package and one line in ``_MODULES`` (the package's name); nothing outside this folder
 branches on a kind or names a scene's outputs (tests/test_structure.py).
 """
 from __future__ import annotations

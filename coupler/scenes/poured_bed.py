@@ -17,7 +17,7 @@ from ..run import dem_timing
 from ..run.timing import Timers
 from ..statistics import uncertainty
 from .common import SceneCheckpoints, close_dem, history_reporter, loop_settings, record_loop, settled_dem
-from .conveyor.fidelity import MAX_ITERATIONS, independent_beds, timestep_and_swaps, windows
+from .bed_fidelity import MAX_ITERATIONS, independent_beds, timestep_and_swaps, windows
 
 SAMPLES_PER_WINDOW = 10  # each sample one FE solve for the error bars (a contact or Newton solve, not a cheap one)
 
@@ -98,8 +98,8 @@ def shell_files(case, mesh, model, res, parts) -> list:
 
 
 def choose(ch, case, pass_time: float, period: float, fall: str, outputs: str, two_way: str) -> None:
-    """What case.fidelity = 'auto' chooses for such a scene: the conveyor's measured rules of the DEM bed
-    (coupler/scenes/conveyor_fidelity.py: the time step, the swaps, the windows from one transit of the
+    """What case.fidelity = 'auto' chooses for such a scene: the measured rules of the DEM bed
+    (coupler/scenes/bed_fidelity.py: the time step, the swaps, the windows from one transit of the
     periodic cell, independent beds until ``outputs`` meet the target error), the pours ``pass_time`` [s]
     apart (1.5 x the ``fall``), then twice that fall to settle, ten samples a window, two-way coupling
     (``two_way``: why) and room for the noise's iterations."""

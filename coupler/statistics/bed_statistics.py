@@ -17,7 +17,7 @@ coverage) and 95 %. One bed has no s: its SE is its window's (labelled so), no i
 
 Also here: the mean over beds of every number a summary holds (``combine_tree``, which
 pairs each ``*_se*`` key with its value). The measured typical bed-to-bed scatter that a
-one-bed run quotes is the scene's (the conveyor's: coupler/scenes/conveyor_report.py typical_scatter).
+one-bed run quotes is the scene's (the conveyor's: coupler/scenes/conveyor/report.py typical_scatter).
 """
 from __future__ import annotations
 

@@ -27,7 +27,7 @@ API (plain arrays)::
     MainResistance(case, bm, model)                # the run's wiring: .sample_outputs(sol), .block(res, series);
                                                    # .fe_parts(sol, roll_diameter, speed): FE-only studies
 
-The block's rows for report.html and its lines for bearing_loads.txt: coupler/scenes/conveyor_resistance.py.
+The block's rows for report.html and its lines for bearing_loads.txt: coupler/scenes/conveyor/resistance.py.
 """
 from __future__ import annotations
 

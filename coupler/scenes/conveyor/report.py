@@ -1,7 +1,8 @@
 """The conveyor scene's report: bearing loads per station (Table 1 names), equilibrium
 per idler, sag against the string value, analytic baselines, profiles and sections as
 CSV and PNG, and the belt, its DEM wall and the particles as ParaView files — as result objects
-(coupler/reports/outputs.py) that coupler/reports/results.py writes."""
+(coupler/reports/outputs.py) that coupler/reports/results.py writes; and the picture of the
+scene (the belt over its idler rolls)."""
 from __future__ import annotations
 
 import csv
@@ -16,6 +17,8 @@ from ...baselines import analytic, flexure
 from ...baselines.bearing_loads import bearing_loads
 from ...reports.outputs import (HistoryPlot, LinePlot, ParticleField, Rows, ShellField, StructureField, Table, Text,
                                WallField)
+from .. import Picture
+from ..belt_output import ROLL_DIAMETER_DRAWN, roll_cylinders
 from .resistance import bearing_text
 
 TABLE1_KEYS = ("Fr1a", "Fr1b", "Fa1", "Fr2a", "Fr2b", "Fr3a", "Fr3b", "Fa3")
@@ -23,7 +26,7 @@ TABLE1_KEYS = ("Fr1a", "Fr1b", "Fa1", "Fr2a", "Fr2b", "Fr3a", "Fr3b", "Fa3")
 
 def idler_rolls(bm) -> list:
     """The rolls of the idler the report reads: the middle station's x = (spans // 2) a; with one
-    span station 0's, the periodic FE belt's one idler (conveyor.periodic_ties: x = a is x = 0)."""
+    span station 0's, the periodic FE belt's one idler (model.periodic_ties: x = a is x = 0)."""
     return [r for r in bm.rolls if r.station == bm.n_spans // 2]
 
 
@@ -59,7 +62,7 @@ def report(case, summary, bm, model, res, belt_only, parts, unc=None) -> list:
     mB = b["mass_per_area"] * _developed_width(mesh)
     q = (mG + mB) * G
     # Bearing loads (Table 1 names) per station from the support reactions.
-    # One span: the FE belt is periodic (conveyor.periodic_ties), station 0 is its one idler.
+    # One span: the FE belt is periodic (model.periodic_ties), station 0 is its one idler.
     one = bm.n_spans == 1
     st = bearing_loads(sol.reactions, mesh.nodes, [r for r in bm.rolls if not (one and r.station == 1)])
     stations = []
@@ -215,7 +218,7 @@ def baseline_params(case, m_B) -> dict:
             "a": b["pitch"], "rho": m["bulk_density"], "v": b["speed"], "m_B": m_B, "tensions": (b["tension"],)}
 
 
-SCATTER_CSV = Path(__file__).resolve().parents[2] / "docs" / "bed_scatter.csv"
+SCATTER_CSV = Path(__file__).resolve().parents[3] / "docs" / "bed_scatter.csv"
 SCATTER_COLUMNS = ("output", "relative_sd", "beds", "scene", "source")
 # The measured relative standard deviation between beds that differ only in their insertion
 # seed (six beds of cases/three_idlers_quick, all done, measured before dem.beds existed). The
@@ -416,3 +419,12 @@ def study_outputs(s: dict) -> list:
     out.append(StudyOutput("flexure_resistance", "N/m", fx.get("per_metre_N_per_m"), fx.get("per_metre_se_N_per_m"),
                            True, "flexure resistance [N/m]", 1.0, 2))
     return out
+
+
+def picture(case, summary, out) -> Picture:
+    """The rendered scene: the belt over its idler rolls (coupler/reports/render.py)."""
+    b, thickness = case["belt"], summary["belt_section"]["thickness_m"]
+    rolls = roll_cylinders(b["width"], b["pitch"], b["spans"], b["troughing_angle_deg"], b["centre_roll"], b["roll_gap"],
+                           thickness)
+    return Picture(Path(out) / "belt.xdmf", "belt", thickness, b["pitch"], rolls, "rolls",
+                   f", roll diameter drawn {1e3 * ROLL_DIAMETER_DRAWN:.0f} mm (not modelled)")

@@ -1,7 +1,7 @@
 """The conveyor's main resistance (summary['main_resistance'], built by
-coupler/scenes/conveyor_energy.py; docs/energy.md) as a person reads it: the rows of report.html's
-table (conveyor_page.py) and the lines appended to bearing_loads.txt (conveyor_report.py), a module
-of its own so that neither of those imports conveyor_energy.py."""
+coupler/scenes/conveyor/energy.py; docs/energy.md) as a person reads it: the rows of report.html's
+table (page.py) and the lines appended to bearing_loads.txt (report.py), a module
+of its own so that neither of those imports energy.py."""
 from __future__ import annotations
 
 import math

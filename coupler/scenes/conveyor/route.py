@@ -11,7 +11,7 @@ The route's words (coupler/scenes/__init__.py RouteCell) and what they are here:
   bearings' Table 1 loads added; the wing roll the mean of the two wings). The SE of a sum is taken
   as the sum of the SEs: the two bearings of a roll move together (an upper bound);
 - ``resistance_low``, ``resistance_high`` [N/m]: the resistance at the ends of the rubber data's
-  assumed range (E' 5-15 MPa, tan delta 0.05-0.25, the carcass's loss; conveyor_energy.py), no SE:
+  assumed range (E' 5-15 MPa, tan delta 0.05-0.25, the carcass's loss; energy.py), no SE:
   a systematic bound, not a statistical error.
 """
 from __future__ import annotations

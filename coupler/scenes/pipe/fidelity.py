@@ -1,6 +1,6 @@
 """What case.fidelity = 'auto' chooses for the pipe conveyor (coupler/case/fidelity.py).
 
-The rules of the DEM bed carry over from the conveyor's (coupler/scenes/conveyor_fidelity.py,
+The rules of the DEM bed carry over from the conveyor's (coupler/scenes/bed_fidelity.py,
 each with its measurement there): the time step from the Rayleigh time, the swap margin and the
 relaxation, the belt start and the averaging window from one transit of the periodic cell, two
 independent beds and more until the roll forces and the sag meet the target error. What is the

@@ -2,7 +2,8 @@
 
 [belt] holds the belt's own properties under the conveyor's names (coupler/case/data.py derives
 the belt's section and thickness from [belt] and [belt_section]); [pipe] the formed tube and its
-hexagonal idler stations; [bulk] the conveyor's particle keys plus the filling ratio.
+hexagonal idler stations; [bulk] the belt scenes' particle keys (coupler/scenes/bed_keys.py) plus the
+filling ratio.
 
 Geometry behind the roll rules (D the pipe's inner diameter, the carrying face's; t the belt
 thickness; the mid-surface on D/2 + t/2; rho = D/2 + t the radius at which the rolls touch the
@@ -27,7 +28,7 @@ from ...case.schema import Key, Section
 from ...case.sections import (COUPLING, DEM, MAX_ELEMENT, MAX_LAYER, MAX_SIM_TIME, MAX_TENSION, MIN_LAYER, OUTPUT,
                               TRANSFER, check_layer, check_seed, check_windows)
 from ...errors import CaseError
-from ..conveyor import run as conveyor
+from ..bed_keys import ACCELERATE_TIME, AUTO_DEM, PARTICLE
 
 # Design ranges of pipe conveyors (the manufacturers' rules that Zamiralova & Lodewijks, Bulk Solids
 # Handling 2014-2015, quote): belt width about 3.2-4 x the pipe diameter, filling 60-75 % of the
@@ -81,12 +82,10 @@ PIPE = Section("The pipe: the belt formed into a tube of diameter D with its edg
                          "loading path)", default=0.0, min=0.0, max=2.0),
 })
 
-# The conveyor's particle keys, as its [bulk] declares them (fidelity 'auto' chooses none here).
-PARTICLE_KEYS = ("radius", "density", "bulk_density", "youngs_modulus", "poisson_ratio", "restitution", "friction",
-                 "belt_friction", "rolling_friction", "seed")
+# The belt scenes' particle keys (fidelity 'auto' chooses none here).
 BULK = Section("The bulk: monodisperse spheres filling the pipe's inner cross-section to a filling ratio.", {
-    **{k: replace(conveyor.BULK.keys[k], auto=False) for k in PARTICLE_KEYS},
-    "bulk_density": replace(conveyor.BULK.keys["bulk_density"], doc="bulk density of the bed at rest (the mass "
+    **{k: replace(v, auto=False) for k, v in PARTICLE.items()},
+    "bulk_density": replace(PARTICLE["bulk_density"], doc="bulk density of the bed at rest (the mass "
                             "a filling ratio holds)"),
     "fill_ratio": Key(float, "filling ratio: the bulk's share of the pipe's inner cross-section pi D^2 / 4 "
                       "at bulk.bulk_density (pipe conveyors are designed for 0.6-0.75)", default=0.75, gt=0.0,
@@ -95,8 +94,8 @@ BULK = Section("The bulk: monodisperse spheres filling the pipe's inner cross-se
 
 # case.fidelity = 'auto' chooses these (coupler/scenes/pipe/fidelity.py); the particle size and the mesh it does not
 PIPE_DEM = Section(DEM.doc, {
-    **{k: replace(v, auto=True) if k in conveyor.AUTO_DEM else v for k, v in DEM.keys.items()},
-    "accelerate_time": conveyor.CONVEYOR_DEM.keys["accelerate_time"],
+    **{k: replace(v, auto=True) if k in AUTO_DEM else v for k, v in DEM.keys.items()},
+    "accelerate_time": ACCELERATE_TIME,
     "fill_passes": Key(int, "insertion passes: random insertion fills a region to a solid fraction of about 0.3, "
                        "less than a full pipe holds; each further pass tops the bed up where settling freed room",
                        default=4, min=1, max=50),

@@ -1,8 +1,11 @@
 """The test rig's report: sag against the closed forms (coupler/baselines/trough_beam.py), frame
 reactions against the pre-tension and the weights, cross-section profiles at the named
 stations laid over the undeformed trough (the seed's cross sections I and II), the
-centre-line profile, and the loads the calibration re-uses (nodal_forces.csv)."""
+centre-line profile, the loads the calibration re-uses (nodal_forces.csv), and the picture of the
+scene (the belt over its two end frames)."""
 from __future__ import annotations
+
+from pathlib import Path
 
 import numpy as np
 
@@ -11,6 +14,8 @@ from adapters.interfaces import G
 from ...baselines import trough_beam
 from ...statistics import uncertainty
 from ...reports.outputs import LinePlot, ParticleField, ShellField, StructureField, Table, Text, WallField
+from .. import Picture
+from ..belt_output import roll_cylinders
 
 ROMAN = ("I", "II", "III", "IV", "V", "VI", "VII", "VIII")
 
@@ -177,3 +182,12 @@ def study_outputs(s: dict) -> list:
                         decimals=4),
             StudyOutput("tension_balance_error", "-", m.get("tension_balance_error"), chart="balance errors [-]",
                         decimals=4)]
+
+
+def picture(case, summary, out) -> Picture:
+    """The rendered scene: the belt over its two end frames, each drawn as the rolls of an
+    idler set (coupler/reports/render.py)."""
+    r, b, thickness = case["rig"], case["belt"], summary["belt_section"]["thickness_m"]
+    frames = roll_cylinders(b["width"], r["length"], 1, b["troughing_angle_deg"], b["centre_roll"],
+                            b.get("roll_gap", 0.01), thickness)
+    return Picture(Path(out) / "belt.xdmf", "belt", thickness, r["length"], frames, "frames")

@@ -2,7 +2,7 @@
 compressive?
 
 FE only, the reduced seed conveyor's belt (cases/three_idlers_quick: ST2500 section, 30 deg
-three-roll sets at 1 m pitch, two periodic spans) from coupler.scenes.conveyor.build_model,
+three-roll sets at 1 m pitch, two periodic spans) from coupler.scenes.conveyor.model.build_model,
 under a fixed load, solved at pre-tensions from 0.2 to 30 kN (one model, re-factorised per
 tension). Loads:
   dem       the bulk's load of a finished run (the nodal_forces.csv a 10 kN run of the case leaves

@@ -16,7 +16,8 @@ from ...progress import Progress
 from ...reports import results
 from ...run import dem_timing
 from ...run.timing import Timers
-from ..common import SceneCheckpoints, ShellWallProblem, close_dem, history_reporter, loop_settings, make_dem, record_loop
+from ..common import (SceneCheckpoints, ShellWallProblem, close_dem, history_reporter, loop_settings, make_dem,
+                      record_loop)
 from .dem import dem_scene, load_cross_section, particle_count
 from .model import build_model
 from .report import centre_sag, report

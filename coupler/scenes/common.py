@@ -15,7 +15,7 @@ from meshes.wall_validity import check_wall, close_seam, seam_pairs
 from .. import transfer
 from ..case.data import derived
 from ..case.sections import FE
-from ..coupling.fixed_point import LoopSettings
+from ..coupling.fixed_point import FixedPointLoop, LoopSettings
 from ..errors import MeshError
 from ..run import stop_signals
 from ..run.checkpoint import Checkpoints
@@ -175,6 +175,19 @@ class SceneCheckpoints:
             close_dem(dem, self.timers)
             raise
         return dem, facets
+
+
+def run_loop_on_bed(problem, dem, model, settings, timers, progress, on_iteration, ckpt, summary, started, facets):
+    """The shared loop on a bed counted from summary['dem']['particles_at_start'] (the rig's, the pipe's, the
+    pouch's), each checkpoint keeping the summary['dem'] entries ``started``, which a resumed run takes back
+    from its checkpoint first; returns the loop's result."""
+    if ckpt.resume is not None:
+        summary["dem"].update(ckpt.scene["dem_summary"])
+    loop = FixedPointLoop(problem, dem, model, settings, timers, progress, on_iteration=on_iteration,
+                          lost_reference=summary["dem"]["particles_at_start"],
+                          on_checkpoint=ckpt.saver(dem, lambda: {"dem_summary": {
+                              k: summary["dem"][k] for k in started}}))
+    return loop.run(facets, resume=ckpt.state)
 
 
 def close_dem(dem, timers):

@@ -10,13 +10,13 @@ from typing import Callable
 
 from adapters.interfaces import rayleigh_time
 
-from ..coupling.fixed_point import FixedPointLoop
 from ..progress import Progress
 from ..reports.outputs import ParticleField, ShellField, StructureField, Table, WallField
 from ..run import dem_timing
 from ..run.timing import Timers
 from ..statistics import uncertainty
-from .common import SceneCheckpoints, close_dem, history_reporter, loop_settings, record_loop, settled_dem
+from .common import (SceneCheckpoints, close_dem, history_reporter, loop_settings, record_loop, run_loop_on_bed,
+                     settled_dem)
 from .bed_fidelity import MAX_ITERATIONS, independent_beds, timestep_and_swaps, windows
 
 SAMPLES_PER_WINDOW = 10  # each sample one FE solve for the error bars (a contact or Newton solve, not a cheap one)
@@ -62,13 +62,7 @@ def couple(case, out: Path, summary: dict, problem, scene, model, timers, settin
             if dem.inserted < 0.99 * n_particles:
                 warnings.append(shortfall(dem.inserted))
                 prog.say("WARNING: " + warnings[-1])
-        else:
-            summary["dem"].update(ckpt.scene["dem_summary"])
-        loop = FixedPointLoop(problem, dem, model, settings, timers, prog, on_iteration=on_iteration,
-                              lost_reference=summary["dem"]["particles_at_start"],
-                              on_checkpoint=ckpt.saver(dem, lambda: {"dem_summary": {
-                                  k: summary["dem"][k] for k in started}}))
-        res = loop.run(facets, resume=ckpt.state)
+        res = run_loop_on_bed(problem, dem, model, settings, timers, prog, on_iteration, ckpt, summary, started, facets)
         with timers.phase("io"):
             parts = dem.particles("final")
     finally:

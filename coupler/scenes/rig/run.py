@@ -11,13 +11,12 @@ from adapters.interfaces import rayleigh_time
 
 from ...case import belt_section
 from ...case.data import derived
-from ...coupling.fixed_point import FixedPointLoop
 from ...progress import Progress
 from ...reports import results
 from ...run import dem_timing
 from ...run.timing import Timers
 from ..common import (SceneCheckpoints, ShellWallProblem, close_dem, history_reporter, loop_settings, make_dem,
-                      record_loop)
+                      record_loop, run_loop_on_bed)
 from .dem import dem_scene, load_cross_section, particle_count
 from .model import build_model
 from .report import centre_sag, report
@@ -82,13 +81,8 @@ def run(case: dict, out: Path, summary: dict, quiet: bool = False, resume: dict 
                 warnings.append(f"the DEM inserted only {inserted} of {n_part} particles: the load is "
                                 f"{100 * inserted / n_part:.0f} % of the CEMA cross-section")
                 prog.say("WARNING: " + warnings[-1])
-        else:
-            summary["dem"].update(ckpt.scene["dem_summary"])
-        loop = FixedPointLoop(problem, dem, model, settings, timers, prog, on_iteration=on_iteration,
-                              lost_reference=summary["dem"]["particles_at_start"],
-                              on_checkpoint=ckpt.saver(dem, lambda: {"dem_summary": {
-                                  k: summary["dem"][k] for k in ("particles_inserted", "particles_at_start")}}))
-        res = loop.run(facets, resume=ckpt.state)
+        res = run_loop_on_bed(problem, dem, model, settings, timers, prog, on_iteration, ckpt, summary,
+                              ("particles_inserted", "particles_at_start"), facets)
         with timers.phase("io"):
             parts = dem.particles("final")
     finally:

@@ -122,10 +122,10 @@ def pytest_collection_modifyitems(config, items):
     items.sort(key=lambda it: rank.get(it.path.name, len(rank)))  # stable: the order within a module stays
 
 
-def killed_and_resumed(case_dir, out, until, timeout=600):
+def killed_and_resumed(case_dir, out, until, timeout=600, into=1.0):
     """A power cut in the middle of a run: SIGKILL to the coupler and everything it started once
-    its newest checkpoint satisfies ``until(checkpoint dict)`` (plus a second, into that
-    iteration's window); then a plain rerun must refuse to wipe it and ``--resume`` finish it.
+    its newest checkpoint satisfies ``until(checkpoint dict)`` (plus ``into`` seconds, into that
+    iteration's window: less than the window lasts); then a plain rerun must refuse to wipe it and ``--resume`` finish it.
     Returns the resumed run's summary.json."""
     import json
     import pickle
@@ -148,7 +148,7 @@ def killed_and_resumed(case_dir, out, until, timeout=600):
     while not reached() and p.poll() is None and time.time() - t0 < timeout:
         time.sleep(0.1)
     assert reached(), f"the run ended (exit {p.poll()}) or timed out before its checkpoint was reached"
-    time.sleep(1.0)
+    time.sleep(into)
     victims = [p.pid, *_descendants(p.pid)]
     for pid in victims:
         try:
@@ -186,3 +186,23 @@ def one_run_study(folder, case_dir, results, key, values):
     collect(folder)
     with open(folder / "study.csv") as fh:
         return list(csv.DictReader(fh)), (folder / "study.html").read_text()
+
+
+# The quick plate case made small for the tests of the run's machinery (a resume, a killed run's record):
+# half the plate each way and coarser, fewer particles (about 400 against 9 000), a shorter settle. About
+# 12 s a run against 70 s; the seed's validation numbers stay the quick case's (test_beam_validation.py).
+MICRO_PLATE = (("length = 0.4 ", "length = 0.2 "), ("width = 0.2 ", "width = 0.1 "),
+               ("radius = 0.004 ", "radius = 0.006 "), ("fill_height = 0.1 ", "fill_height = 0.06 "),
+               ("settle_time = 0.6 ", "settle_time = 0.3 "), ('name = "beam_validation_quick"', 'name = "plate_micro"'))
+
+
+def micro_plate_case(folder) -> Path:
+    """cases/beam_validation_quick made small (MICRO_PLATE) in ``folder``/case.toml; returns the folder."""
+    text = (ROOT / "cases" / "beam_validation_quick" / "case.toml").read_text()
+    for old, new in MICRO_PLATE:
+        assert text.count(old) == 1, old  # the quick case changed: say so, not a silent no-op
+        text = text.replace(old, new)
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "case.toml").write_text(text)
+    return folder

@@ -66,18 +66,20 @@ def test_broken_dem_input_keeps_results(tmp_path, cli):
     assert list((out / "dem").glob("belt_000.stl"))
 
 
-def test_a_killed_plate_run_resumes_in_its_second_element_type(run, tmp_path):
+def test_a_killed_plate_run_resumes_in_its_second_element_type(tmp_path):
     """SIGKILL in the last iteration of the second element type (the first is done and its entry
     and deflection line live only in the checkpoint and the summary); --resume goes on in that
     type on its checkpointed wall. One serial LIGGGHTS rank repeats its trajectory from the
-    restart, so round-off only (1e-9)."""
-    from conftest import killed_and_resumed
+    restart, so round-off only (1e-9). The run's machinery is under test, not the validation: the
+    small plate of conftest.MICRO_PLATE, its uninterrupted run the reference."""
+    from conftest import killed_and_resumed, micro_plate_case
 
-    _, ref, _ = run
+    case = micro_plate_case(tmp_path / "case")
+    ref, _ = run_case_to(case, tmp_path / "reference")
     types = list(ref["element_types"])
     last = ref["element_types"][types[-1]]["iterations"]
-    s = killed_and_resumed(CASE, tmp_path / "results", lambda d: d["scene"]["type_index"] == len(types) - 1
-                           and d["loop"].iteration >= last)
+    s = killed_and_resumed(case, tmp_path / "results", lambda d: d["scene"]["type_index"] == len(types) - 1
+                           and d["loop"].iteration >= last, into=0.1)  # its last window: about 0.5 s
     assert s["status"] == "done" and s["resumed"][-1]["from_iteration"] == last
     assert list(s["element_types"]) == types
     for k, v in ref["metrics"].items():

@@ -124,14 +124,17 @@ def test_the_study_collector_and_state_record_a_dead_run(tmp_path, capsys):
 
 
 def test_a_run_killed_with_sigkill_is_recorded_by_the_next_call(tmp_path):
-    """A real run (the quick plate case) killed with SIGKILL once its DEM is running: the next
+    """A real run (the small plate of conftest.MICRO_PLATE) killed with SIGKILL once its DEM is running: the next
     call on its folder (a plain rerun, which then refuses to wipe the resumable run) records it as
     'crashed' first, and the
     LIGGGHTS it had started did not outlive it."""
+    from conftest import micro_plate_case
+
+    plate = micro_plate_case(tmp_path / "case")  # the small plate: its settle, the time to the kill, is 0.3 s
     out = tmp_path / "results"
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     said = open(tmp_path / "run.log", "w")
-    proc = subprocess.Popen([sys.executable, "-m", "coupler", str(PLATE), "--out", str(out), "--quiet"],
+    proc = subprocess.Popen([sys.executable, "-m", "coupler", str(plate), "--out", str(out), "--quiet"],
                             env=env, stdout=said, stderr=subprocess.STDOUT)
     state = out / "dem" / "checkpoint.pkl"  # its first checkpoint: the DEM has settled, a run to resume
     t0 = time.monotonic()
@@ -144,7 +147,7 @@ def test_a_run_killed_with_sigkill_is_recorded_by_the_next_call(tmp_path):
     proc.wait()
     said.close()
     assert status(out)["status"] == "running"
-    res = subprocess.run([sys.executable, "-m", "coupler", str(PLATE), "--out", str(out)],
+    res = subprocess.run([sys.executable, "-m", "coupler", str(plate), "--out", str(out)],
                          capture_output=True, text=True, env=env, timeout=120)
     assert res.returncode == 2 and "add --resume to continue it" in res.stderr, res.stderr
     assert f"note: the earlier run in {out} (pid {proc.pid} on" in res.stderr

@@ -89,6 +89,42 @@ def quick_conveyor(tmp_path_factory):
     return module_run(tmp_path_factory, ROOT / "cases" / "three_idlers_quick", "quick_conveyor")
 
 
+# The quick conveyor made small for the tests of the run's machinery (a rerun, a resume, a killed engine,
+# the bed library): half its load (about 2 200 particles), the study's short times (0.3 s settle and belt
+# start, 0.1 s windows), 3 iterations. About 15 s a run against the quick case's 50 s; what the tests of
+# the physics assert stays on the quick case (test_conveyor.py's readers of quick_conveyor).
+MICRO_CONVEYOR = (("settle_time = 0.5 ", "settle_time = 0.3 "), ("accelerate_time = 1.0 ", "accelerate_time = 0.3 "),
+                  ("average_time = 0.25 ", "average_time = 0.1 "), ("cross_section = 0.07 ", "cross_section = 0.035 "),
+                  ("max_iterations = 8", "max_iterations = 3"),
+                  ('name = "three_idlers_quick"', 'name = "three_idlers_micro"'))
+
+
+def micro_conveyor_text(edits=()) -> str:
+    """cases/three_idlers_quick's case.toml made small (MICRO_CONVEYOR), then ``edits`` (old, new)."""
+    text = (ROOT / "cases" / "three_idlers_quick" / "case.toml").read_text()
+    for old, new in (*MICRO_CONVEYOR, *edits):
+        assert text.count(old) == 1, old  # the quick case changed: say so, not a silent no-op
+        text = text.replace(old, new)
+    return text
+
+
+def micro_conveyor_case(folder, edits=()) -> Path:
+    """The small conveyor (micro_conveyor_text) in ``folder``/case.toml, no VTK or plots; returns the folder."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "case.toml").write_text(micro_conveyor_text(edits) + "\n[output]\nvtk = false\nplots = false\n")
+    return folder
+
+
+@pytest.fixture(scope="session")
+def micro_conveyor(tmp_path_factory):
+    """(case folder, results folder, summary) of one uninterrupted two-way run of the small conveyor: the
+    reference of the resume tests (group "micro_conveyor": one worker runs it once)."""
+    case = micro_conveyor_case(tmp_path_factory.mktemp("micro_case") / "case")
+    out, s = module_run(tmp_path_factory, case, "micro_conveyor")
+    return case, out, s
+
+
 # The modules of the longest engine runs first (pytest --durations, 2026-12-18: the studies
 # 1-2.5 min, the beam case 2.5 min, the quick conveyor's 1-2 min each): the workers start on
 # them and end on the short tests, not one of them on a last 2-minute run while the other waits.

@@ -263,30 +263,30 @@ def test_one_way_mode(tmp_path, cli):
 
 def test_rerun_of_an_edited_case_reads_only_its_own_files(tmp_path, cli):
     """The second run into the same results folder (sample interval doubled) must not average
-    the force dumps the first one left there."""
-    case = tmp_path / "case"
-    case.mkdir()
-    text = (CASE / "case.toml").read_text().replace('mode = "two-way"', 'mode = "one-way"')
-    (case / "case.toml").write_text(text)
+    the force dumps the first one left there. The small conveyor (conftest.MICRO_CONVEYOR), one-way."""
+    from conftest import micro_conveyor_case
+
+    case = micro_conveyor_case(tmp_path / "case", [('mode = "two-way"', 'mode = "one-way"')])
+    text = (case / "case.toml").read_text()
     assert cli(case, "--quiet").returncode == 0
     first = json.loads((case / "results" / "summary.json").read_text())["history"][0]["samples"]
     (case / "case.toml").write_text(re.sub(r"\nsample_interval = \S+", "\nsample_interval = 0.02", text))
     res = cli(case, "--quiet")
     assert res.returncode == 0, res.stderr[-2000:]
     second = json.loads((case / "results" / "summary.json").read_text())["history"][0]["samples"]
-    # 0.25 s windows: 25 samples at 0.01 s, 12 at 0.02 s (whole intervals), not 25 + 12
-    assert first == 25 and second == 12, (first, second)
+    # 0.1 s windows: 10 samples at 0.01 s, 5 at 0.02 s (whole intervals), not 10 + 5
+    assert first == 10 and second == 5, (first, second)
 
 
-def _start_quick_run(tmp_path, **pipes):
-    """The quick case copied to tmp_path/case, started with the CLI in the background."""
+def _start_small_run(tmp_path, **pipes):
+    """The small conveyor (conftest.MICRO_CONVEYOR) in tmp_path/case, started with the CLI in the background."""
     import os
     import subprocess
     import sys
 
-    case = tmp_path / "case"
-    case.mkdir()
-    (case / "case.toml").write_text((CASE / "case.toml").read_text())
+    from conftest import micro_conveyor_case
+
+    case = micro_conveyor_case(tmp_path / "case")
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     return case / "results", subprocess.Popen([sys.executable, "-m", "coupler", str(case), "--quiet"], cwd=ROOT,
                                               env=env, text=True, **pipes)
@@ -311,7 +311,7 @@ def test_a_stop_signal_records_interrupted_and_stops_the_engines(tmp_path, name,
     import signal
     import subprocess
 
-    out, p = _start_quick_run(tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    out, p = _start_small_run(tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     log = _wait_for_liggghts(out)
     from adapters.liggghts_process import _descendants
 
@@ -338,7 +338,7 @@ def test_a_coupler_killed_outright_leaves_no_engine_running(tmp_path):
 
     from adapters.liggghts_process import _descendants
 
-    out, p = _start_quick_run(tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    out, p = _start_small_run(tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     log = _wait_for_liggghts(out)
     engines = _descendants(p.pid)
     assert engines
@@ -352,11 +352,12 @@ def test_a_coupler_killed_outright_leaves_no_engine_running(tmp_path):
     assert json.loads((out / "summary.json").read_text())["status"] == "running"
 
 
-def test_a_killed_run_resumes_to_the_uninterrupted_result(run, tmp_path, cli):
+def test_a_killed_run_resumes_to_the_uninterrupted_result(micro_conveyor, tmp_path, cli):
     """A power cut (SIGKILL to the coupler and its LIGGGHTS at once) during the last iteration
     of the uninterrupted run (2 or more): a plain rerun refuses to wipe it, `--resume` continues
     from the checkpoint at the top of that iteration and ends as the uninterrupted run did, within 3 combined standard errors
-    (a serial LIGGGHTS restart is exact: here the numbers come out identical)."""
+    (a serial LIGGGHTS restart is exact: here the numbers come out identical). The small conveyor
+    (conftest.MICRO_CONVEYOR): its uninterrupted run the reference."""
     import os
     import pickle
     import signal
@@ -365,10 +366,10 @@ def test_a_killed_run_resumes_to_the_uninterrupted_result(run, tmp_path, cli):
 
     from adapters.liggghts_process import _descendants
 
-    _, ref = run
+    _, _, ref = micro_conveyor
     last = ref["iterations"]
-    assert last >= 2  # the quick case is two-way: there is an iteration after the rigid wall's
-    out, p = _start_quick_run(tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    assert last >= 2  # the case is two-way: there is an iteration after the rigid wall's
+    out, p = _start_small_run(tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     case = out.parent
     state, t0 = out / "dem" / "checkpoint.pkl", time.time()
 
@@ -381,7 +382,7 @@ def test_a_killed_run_resumes_to_the_uninterrupted_result(run, tmp_path, cli):
     while at_iteration() < last and p.poll() is None and time.time() - t0 < 300:
         time.sleep(0.2)
     assert at_iteration() == last, f"no checkpoint of iteration {last} appeared"
-    time.sleep(1.0)  # into that iteration's window
+    time.sleep(0.2)  # into that iteration's relax and window (0.2 s simulated, about 1 s)
     victims = [p.pid, *_descendants(p.pid)]
     for pid in victims:
         os.kill(pid, signal.SIGKILL)

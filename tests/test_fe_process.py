@@ -196,16 +196,17 @@ def test_the_fe_engine_on_two_ranks_answers_as_on_one(tmp_path, scene):
     assert not fe_servers()
 
 
-def test_killing_the_fe_engine_mid_run_fails_the_run_and_resume_ends_on_the_uninterrupted_result(quick_conveyor, tmp_path, cli):
+def test_killing_the_fe_engine_mid_run_fails_the_run_and_resume_ends_on_the_uninterrupted_result(micro_conveyor, tmp_path, cli):
     """The FE process of a two-way run killed during its first window: the run stops at once with
     status 'failed' and an engine error naming the FE engine's call, LIGGGHTS is stopped too (no
     orphan), and `--resume` starts a new FE process and ends as the uninterrupted run did, within 3
-    combined standard errors (a serial LIGGGHTS restart is exact: the numbers come out identical)."""
+    combined standard errors (a serial LIGGGHTS restart is exact: the numbers come out identical).
+    The small conveyor (conftest.MICRO_CONVEYOR): its uninterrupted run the reference."""
     need("liggghts")
-    _, ref = quick_conveyor
-    case = tmp_path / "case"
-    case.mkdir()
-    (case / "case.toml").write_text((CASE / "case.toml").read_text())
+    from conftest import micro_conveyor_case
+
+    _, _, ref = micro_conveyor
+    case = micro_conveyor_case(tmp_path / "case")
     out = case / "results"
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     p = subprocess.Popen([sys.executable, "-m", "coupler", str(case), "--quiet"], cwd=ROOT, env=env, text=True,

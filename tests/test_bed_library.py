@@ -200,14 +200,11 @@ def test_a_remix_is_fixed_by_its_seed(tmp_path):
 
 
 def _quick_case(tmp_path, edits):
-    """The quick case with `edits`, no VTK or plots, its library in tmp_path/beds: (folder, run(k))."""
-    text = QUICK.read_text() + "\n[output]\nvtk = false\nplots = false\n"
-    for old, new in [*edits, ("[dem]\n", f'[dem]\nbed_cache = "{tmp_path / "beds"}"\n')]:
-        assert text.count(old) == 1, old
-        text = text.replace(old, new)
-    (tmp_path / "case").mkdir()
-    (tmp_path / "case" / "case.toml").write_text(text)
-    return tmp_path / "case"
+    """The small conveyor (conftest.MICRO_CONVEYOR) with `edits`, no VTK or plots, its library in
+    tmp_path/beds: the case folder."""
+    from conftest import micro_conveyor_case
+
+    return micro_conveyor_case(tmp_path / "case", [*edits, ("[dem]\n", f'[dem]\nbed_cache = "{tmp_path / "beds"}"\n')])
 
 
 def _run(cli, case, out):
@@ -225,7 +222,7 @@ def _same_answer(a, b):
 
 
 def test_a_second_run_reads_its_bed_from_the_library_and_repeats_the_answer(tmp_path, cli):
-    """A reduced quick case (one-way: one window after a shorter settle and belt start, no VTK or
+    """The small conveyor (one-way: one window after its short settle and belt start, no VTK or
     plots) run twice into a library of its own, then a third time after its entry was replaced by
     a file the engine cannot read.
     Tolerance: the restart holds the whole DEM state (positions, velocities, contact histories,
@@ -233,8 +230,7 @@ def test_a_second_run_reads_its_bed_from_the_library_and_repeats_the_answer(tmp_
     trajectory (measured identical to the last digit), and so does a new pour of the same seed.
     1e-9 relative leaves room for round-off only; a statistical tolerance (the window's standard
     error) would not see a lost contact history, which moves the answer by about that much."""
-    case = _quick_case(tmp_path, [('mode = "two-way"', 'mode = "one-way"'), ("settle_time = 0.5 ", "settle_time = 0.4 "),
-                                  ("accelerate_time = 1.0 ", "accelerate_time = 0.5 ")])
+    case = _quick_case(tmp_path, [('mode = "two-way"', 'mode = "one-way"')])
     summaries = [_run(cli, case, tmp_path / "run0"), _run(cli, case, tmp_path / "run1")]
     first, second = (s["bed_library"] for s in summaries)
     assert first["bed"] == "poured" and first["stored"] and first["entry"] is None
@@ -243,7 +239,7 @@ def test_a_second_run_reads_its_bed_from_the_library_and_repeats_the_answer(tmp_
     assert (entry / bl.RESTART).is_file()
     assert summaries[1]["dem"]["particles_inserted"] == summaries[0]["dem"]["particles_inserted"]
     _same_answer(*summaries)
-    # the second run skipped the pour, the settle and the belt start (0.9 of the first's 1.15 s of DEM time)
+    # the second run skipped the pour, the settle and the belt start (0.6 of the first's 0.8 s of DEM time)
     phases = [set(s["dem"]["timing"]["phases"]) for s in summaries]
     assert {"settle", "start-up"} <= phases[0] and not phases[1] & {"settle", "start-up"}
     # an entry whole on disk (its checksum matches) that LIGGGHTS cannot read: noted, removed, poured again
@@ -266,9 +262,7 @@ def test_a_settled_bed_from_the_library_repeats_the_coupled_start_up(tmp_path, c
     and the rerun departed from the first chunk on (measured on a bed of cases/auto_seed: Fr2a
     404.80 against 397.64 N). Same tolerance as above: the same trajectory, round-off only; the
     start-up's chunk loads are compared too (the first place the two runs could part)."""
-    case = _quick_case(tmp_path, [("max_iterations = 8", 'max_iterations = 1\nstartup = "coupled"'),
-                                  ("settle_time = 0.5 ", "settle_time = 0.4 "),
-                                  ("accelerate_time = 1.0 ", "accelerate_time = 0.5 ")])
+    case = _quick_case(tmp_path, [("max_iterations = 3", 'max_iterations = 1\nstartup = "coupled"')])
     first, second = _run(cli, case, tmp_path / "run0"), _run(cli, case, tmp_path / "run1")
     assert first["bed_library"]["stage"] == cb.SETTLED and first["bed_library"]["bed"] == "poured"
     assert second["bed_library"]["bed"] == "library" and second["bed_library"]["entry"] == first["bed_library"]["stored"]

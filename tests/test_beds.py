@@ -359,9 +359,10 @@ def test_two_beds_combine_into_the_top_level_results(tmp_path):
     assert metrics(top)["Fr2a [N]"] == top["bearing_loads_middle_station_N"]["Fr2a"]
 
 
-def test_a_growing_run_adds_rounds_until_the_target_or_its_limits(monkeypatch, tmp_path):
-    # fidelity 'auto' (dem.max_beds): rounds of beds run until every scene output's combined
-    # standard error meets dem.target_error; fake beds whose scatter shrinks as 1/sqrt(N)
+def test_a_growing_run_adds_the_beds_its_scatter_says_it_misses(monkeypatch, tmp_path):
+    # fidelity 'auto' (dem.max_beds): rounds of beds run until every scene output's combined standard
+    # error meets dem.target_error, each round the beds the 1/sqrt(N) law asks for (not a doubling);
+    # fake beds whose scatter shrinks exactly as 1/sqrt(N)
     import coupler.run.beds as beds
 
     ran = []
@@ -371,6 +372,7 @@ def test_a_growing_run_adds_rounds_until_the_target_or_its_limits(monkeypatch, t
         n = len(list(indices))
         summary["beds"] = {"outputs": {
             "bearing_loads_middle_station_N.Fr1a": {"mean": 60.0, "se": 60.0 * 0.03 / (n / 2) ** 0.5},
+            "bearing_loads_middle_station_N.Fr2a": {"mean": 400.0, "se": 400.0 * 0.005 / (n / 2) ** 0.5},
             "bearing_loads_middle_station_N.Fa1": {"mean": 1e-12, "se": 1.0},  # axial: not judged
             "flexure_resistance.resistance_N": {"mean": 4.7e-16, "se": 1.3e-15},  # one-way's: consistent with 0
             "metrics.sag_mid_span_m": {"mean": 0.0125, "se": 0.0125 * 0.01}}}
@@ -381,16 +383,48 @@ def test_a_growing_run_adds_rounds_until_the_target_or_its_limits(monkeypatch, t
     summary = {}
     combine(case, tmp_path, summary, range(2))
     n = beds._grow(case, tmp_path, summary, 2, 2, 2, True, beds.time.perf_counter())
-    # 3 % at 2 beds, 2.12 % at 4, 1.73 % at 6: stops at 6 on the target
-    assert n == 6 and ran == [[2, 3], [4, 5]] and summary["beds"]["grown_by"] == "target_error"
-    assert [r["beds"] for r in summary["beds"]["rounds"]] == [2, 4, 6]
+    # Fr1a (15 % of Fr2a: above the group floor, its own target) 3 % at 2 beds: 2 x (3/2)^2 = 4.5 -> 5 beds
+    # in one round, 1.90 % there: done, where rounds of two ran 6 beds
+    assert n == 5 and ran == [[2, 3, 4]] and summary["beds"]["grown_by"] == "target_error"
+    assert [r["beds"] for r in summary["beds"]["rounds"]] == [2, 5]
     assert summary["beds"]["rounds"][0]["worst_output"] == "bearing_loads_middle_station_N.Fr1a"
-    # the same beds with a stricter target stop at dem.max_beds, and say so
+    # the same beds with a stricter target go to dem.max_beds in one round, and say so
     ran.clear()
     case["dem"]["target_error"] = 0.001
     combine(case, tmp_path, summary, range(2))
     assert beds._grow(case, tmp_path, summary, 2, 2, 2, True, beds.time.perf_counter()) == 8
-    assert summary["beds"]["grown_by"] == "max_beds" and ran == [[2, 3], [4, 5], [6, 7]]
+    assert summary["beds"]["grown_by"] == "max_beds" and ran == [[2, 3, 4, 5, 6, 7]]
+    # an estimate that falls short is followed by another round: a scatter that shrinks slower than 1/sqrt(N)
+    ran.clear()
+    case["dem"]["target_error"] = 0.02
+    slow = lambda case, out, summary, idx: summary.update(beds={"outputs": {  # noqa: E731
+        "metrics.sag_mid_span_m": {"mean": 1.0, "se": 0.03 * (2 / len(list(idx))) ** 0.25}}})
+    monkeypatch.setattr(beds, "combine_beds", slow)
+    slow(case, tmp_path, summary, range(2))
+    assert beds._grow(case, tmp_path, summary, 2, 2, 2, True, beds.time.perf_counter()) == 8
+    assert ran[0] == [2, 3, 4] and len(ran) >= 2  # 5 beds first (the law), then more on what 5 measured
+
+
+def test_a_small_member_of_a_group_is_judged_against_a_tenth_of_its_largest():
+    """A pipe station whose 150 deg roll carries 20 N of the station's 2.2 kN: its 12.6 % alone would grow the
+    run; judged against a tenth of the station's largest roll (GROUP_FLOOR) it is known to 2.8 %. A member
+    above the floor keeps its own relative error; outputs outside the groups (the sag) too."""
+    import coupler.run.beds as beds
+
+    rolls = {"r1": 900.0, "r2": 500.0, "r3": 20.0, "r4": 0.0, "r5": 500.0, "r6": 280.0}
+    out = {f"metrics.roll_contact_N.s1_{k}": {"mean": v, "se": 0.126 * v if k == "r3" else 0.01 * v + 1e-9}
+           for k, v in rolls.items()}
+    out["metrics.sag_mid_m"] = {"mean": 0.01, "se": 0.0001}
+    rel = beds.relative_errors({"beds": {"outputs": out}}, "pipe_conveyor")
+    assert rel["metrics.roll_contact_N.s1_r3"] == pytest.approx(0.126 * 20.0 / (beds.GROUP_FLOOR * 900.0))
+    assert rel["metrics.roll_contact_N.s1_r2"] == pytest.approx(0.01, rel=1e-6)
+    assert rel["metrics.sag_mid_m"] == pytest.approx(0.01)
+    assert "metrics.roll_contact_N.s1_r4" not in rel  # zero within its error: nothing to meet
+    assert beds.worst_relative_error({"beds": {"outputs": out}}, "pipe_conveyor")[0] == "metrics.roll_contact_N.s1_r3"
+    # another station is another group: its own largest
+    out["metrics.roll_contact_N.s2_r1"] = {"mean": 30.0, "se": 0.3}
+    assert beds.relative_errors({"beds": {"outputs": out}}, "pipe_conveyor")["metrics.roll_contact_N.s2_r1"] == \
+        pytest.approx(0.01)
 
 
 def test_only_the_first_bed_done_renders_and_the_top_shows_its_pictures(monkeypatch, tmp_path):

@@ -18,6 +18,7 @@ N) and ``combine_beds(case, out, summary)`` combines every bed found done in RES
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 import re
 import shutil
@@ -302,31 +303,77 @@ def target_outputs(kind: str):
     return re.compile(scene.target_outputs if scene is not None and scene.target_outputs else r"^$")
 
 
-def worst_relative_error(summary: dict, kind: str | None = None) -> tuple[str | None, float]:
-    """(output, its combined standard error / |mean|) of the output known worst, over the scene's
-    target outputs."""
-    grown = target_outputs(kind or summary.get("kind"))
-    worst = (None, 0.0)
-    for path, o in (summary.get("beds") or {}).get("outputs", {}).items():
+def target_groups(kind: str):
+    """The scene's groups of like outputs (its plug-in's regex, group 1 naming the group), or None."""
+    from ..scenes import registry
+
+    scene = registry().get(kind)
+    return re.compile(scene.target_groups) if scene is not None and getattr(scene, "target_groups", None) else None
+
+
+# An output of a group (a station's rolls, an idler's bearings) smaller than this share of the group's
+# largest is judged against that share of the largest: a roll that carries 1 % of a station is no design
+# quantity on its own (a bearing is chosen by the set's largest load, the station's total goes to the
+# main resistance), and its relative error alone would grow a run to dem.max_beds while every other
+# output met its target (a pipe's 150 deg roll, 20 N of 2.2 kN: 2 -> 8 beds). A tenth keeps the seed
+# scene's outer wing bearings (16 % of the centre roll's) on their own target.
+GROUP_FLOOR = 0.1
+
+
+def relative_errors(summary: dict, kind: str | None = None) -> dict[str, float]:
+    """{output: its combined standard error / its scale} over the scene's target outputs; the scale is
+    |mean|, at least GROUP_FLOOR x the largest |mean| of its group (Scene.target_groups)."""
+    kind = kind or summary.get("kind")
+    judged, groups = target_outputs(kind), target_groups(kind)
+    outputs = (summary.get("beds") or {}).get("outputs", {})
+    largest: dict[str, float] = {}
+    member = {}
+    for path, o in outputs.items():
+        g = groups.match(path) if groups is not None else None
+        if g and o.get("mean") is not None:
+            member[path] = g.group(1)
+            largest[g.group(1)] = max(largest.get(g.group(1), 0.0), abs(o["mean"]))
+    rel = {}
+    for path, o in outputs.items():
         mean, se = o.get("mean"), o.get("se")
         # an output consistent with zero has no relative error to meet (the flexure resistance of a
         # one-way run is 0 up to round-off: it grew such a run to dem.max_beds)
-        if not grown.match(path) or mean is None or se is None or abs(mean) <= 2 * se:
+        if not judged.match(path) or mean is None or se is None or abs(mean) <= 2 * se:
             continue
-        if abs(se / mean) > worst[1]:
-            worst = (path, abs(se / mean))
-    return worst
+        scale = max(abs(mean), GROUP_FLOOR * largest.get(member.get(path), 0.0))
+        rel[path] = abs(se) / scale
+    return rel
+
+
+def worst_relative_error(summary: dict, kind: str | None = None) -> tuple[str | None, float]:
+    """(output, its relative error) of the output known worst (relative_errors)."""
+    return max(relative_errors(summary, kind).items(), key=lambda kv: kv[1], default=(None, 0.0))
+
+
+def beds_needed(summary: dict, kind: str | None, n: int, target: float) -> int:
+    """Beds the outputs need to meet ``target``, by the standard error's 1/sqrt(N): for each output
+    missing it, N x (error / target)^2, the largest of them (at least N + 1 when one misses). The
+    scatter of N beds is itself an estimate (from 2 beds, of one degree of freedom): the next round
+    judges again on all the beds it has, so an estimate that fell short is followed by another round."""
+    need = n
+    for rel in relative_errors(summary, kind).values():
+        if rel > target:
+            need = max(need, n + 1, math.ceil(n * (rel / target) ** 2 - 1e-9))
+    return need
 
 
 def _grow(case, out, summary, n, at_once, cores, quiet, t0) -> int:
-    """Add rounds of beds (``at_once`` a round) while an output misses dem.target_error, up to
-    dem.max_beds and case.max_wall_hours; each round and why the growing stopped go into
-    summary['beds']['rounds'] / ['grown_by']. Returns the number of beds run."""
+    """Add rounds of beds while an output misses dem.target_error, each round the beds the measured
+    scatter says are missing (beds_needed), up to dem.max_beds and case.max_wall_hours; each round and
+    why the growing stopped go into summary['beds']['rounds'] / ['grown_by']. Returns the number of beds
+    run. ``at_once`` is kept for the callers: a round of fewer beds than cores runs them side by side
+    all the same (ranks_each gives each bed the case's dem.ranks at most)."""
     from ..reports.results import write_summary
 
+    kind = case["case"]["kind"]
     target, most = case["dem"]["target_error"], case["dem"]["max_beds"]
     budget = 3600.0 * case["case"]["max_wall_hours"]
-    rounds = [{"beds": n, "worst": worst_relative_error(summary, case["case"]["kind"]), "wall_s": time.perf_counter() - t0}]
+    rounds = [{"beds": n, "worst": worst_relative_error(summary, kind), "wall_s": time.perf_counter() - t0}]
     why = None
     while why is None:
         name, rel = rounds[-1]["worst"]
@@ -338,18 +385,19 @@ def _grow(case, out, summary, n, at_once, cores, quiet, t0) -> int:
         elif time.perf_counter() - t0 + per_round > budget:
             why = "max_wall_hours"
         else:
-            more = list(range(n, min(most, n + at_once)))
+            more = list(range(n, min(most, beds_needed(summary, kind, n, target))))
             if not quiet:
                 print(f"{case['case']['name']}: {name} known to {100 * rel:.2f} % with {n} beds (target "
                       f"{100 * target:g} %): {len(more)} more", file=sys.stderr, flush=True)
             run_more_beds(case, out, more, quiet=quiet, cores=cores)
             n = more[-1] + 1
             combine_beds(case, out, summary, range(n))
-            rounds.append({"beds": n, "worst": worst_relative_error(summary, case["case"]["kind"]), "wall_s": time.perf_counter() - t0})
+            rounds.append({"beds": n, "worst": worst_relative_error(summary, kind), "wall_s": time.perf_counter() - t0})
             write_summary(out, summary)
     summary["beds"]["rounds"] = [{"beds": r["beds"], "worst_output": r["worst"][0],
                                   "worst_relative_error": r["worst"][1], "wall_s": r["wall_s"]} for r in rounds]
     summary["beds"]["grown_by"] = why
+    summary["beds"]["group_floor"] = GROUP_FLOOR
     if why != "target_error" and not quiet:
         name, rel = rounds[-1]["worst"]
         print(f"NOTE: {name} is known to {100 * rel:.2f} % with {n} beds, short of dem.target_error "

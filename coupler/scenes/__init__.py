@@ -120,6 +120,9 @@ class Scene:
     seed_key: tuple | None = None  # (section, key) of the insertion seed: independent beds (coupler/case/seeds.py)
     # regex of the combined outputs (dotted summary paths) a growing multi-bed run must know to dem.target_error
     target_outputs: str | None = None
+    # regex of the target outputs that form groups of like outputs (a station's rolls), its group 1 naming
+    # the group: a member under a tenth of its group's largest is judged against that tenth (run/beds.py)
+    target_groups: str | None = None
     picture: Callable | None = None  # picture(case, summary, out) -> Picture: the rendered scene
     # bed_files(case, summary) -> [coupler.reports.outputs objects]: the scene's tables made again from the
     # combined summary of independent beds (coupler/reports/bed_report.py); None: the beds' CSVs only

@@ -94,7 +94,7 @@ def independent_beds(ch, case, outputs: str) -> None:
            "window's error bar, two beds are the fewest that measure it (Student t with N - 1 degrees of freedom)")
     ch.set("dem.max_beds", MAX_BEDS if grow else None,
            "exactly dem.beds: the case gives their number" if not grow else
-           f"more beds, a round at a time, until {outputs} are known "
+           f"more beds, each round the ones the measured scatter says are missing, until {outputs} are known "
            f"to dem.target_error ({100 * d['target_error']:g} %, 1 sigma, between-bed scatter included), at most "
            f"{MAX_BEDS} beds or case.max_wall_hours")
 

@@ -76,4 +76,5 @@ PLUGIN = Scene(kind="conveyor", doc="a troughed belt over three-roll idler stati
                # the bearing loads' radial components, the sag, the flexure resistance (the axial loads are zero
                # by construction)
                target_outputs=r"^(bearing_loads_middle_station_N\.Fr\w+|metrics\.sag_mid_span_m|"
-                              r"flexure_resistance\.resistance_N)$")
+                              r"flexure_resistance\.resistance_N)$",
+               target_groups=r"^bearing_loads_middle_station_N\.(F)r\w+$")  # the idler set's bearings

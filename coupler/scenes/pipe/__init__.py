@@ -68,7 +68,9 @@ PLUGIN = Scene(kind="pipe_conveyor", doc="a pipe conveyor: the belt formed into 
                budget=estimate, structure=_structure, bed_pressure=dem.bed_pressure,
                transfer_keys=("bulk", "radius", "pipe"), picture=_picture, seed_key=("bulk", "seed"),
                bed_files=_bed_files, choose=_choose,
-               target_outputs=r"^(metrics\.roll_contact_N\.s\d+_r\d+|metrics\.sag_mid_m)$", resumable=True,
+               target_outputs=r"^(metrics\.roll_contact_N\.s\d+_r\d+|metrics\.sag_mid_m)$",
+               target_groups=r"^metrics\.roll_contact_N\.(s\d+)_r\d+$",  # a station's rolls
+               resumable=True,
                study_outputs=_study_outputs, sag_history_key="sag_mid_m",
                # a multi-bed run's mean: the metrics; the FE model and the belt the same in every bed; the membrane
                # forces of the bed with the least

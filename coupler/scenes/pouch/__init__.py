@@ -39,6 +39,7 @@ PLUGIN = Scene(kind="pouch_conveyor", doc="a pouch conveyor: the belt hung by it
                bed_pressure=dem.bed_pressure, transfer_keys=("bulk", "radius", "pouch"),
                picture=deferred(REPORT, "picture"), choose=_choose, seed_key=("bulk", "seed"), bed_files=deferred(REPORT, "bed_files"),
                target_outputs=r"^(metrics\.roller_N\.s\d+_(left|right)_r\d|metrics\.depth_mid_m)$",
+               target_groups=r"^metrics\.roller_N\.(s\d+)_(?:left|right)_r\d$",  # a station's edge rollers
                study_outputs=deferred(REPORT, "study_outputs"), sag_history_key="sag_mid_m",
                bed_outputs=BedOutputs(combined=("metrics",), same_in_every_bed=("fe", "belt_section", "closed_form",
                                                                                "at_rest")),

@@ -33,6 +33,14 @@ def with_dem(text: str, **keys) -> str:
     return text
 
 
+def dem_ranks(text: str, ranks: int) -> str:
+    """A bed's case.toml with dem.ranks = ``ranks`` (the [dem] section's line only: [fe] has its own)."""
+    head, dem = text.split("\n[dem]\n", 1)
+    body, rest = (dem.split("\n[", 1) + [""])[:2]
+    body = re.sub(r"(?m)^ranks = \d+$", f"ranks = {ranks}", body)
+    return f"{head}\n[dem]\n{body}" + (f"\n[{rest}" if rest else "")
+
+
 def answer(s: dict) -> tuple:
     return s["bearing_loads_middle_station_N"]["Fr2a"], s["metrics"]["sag_mid_span_m"]
 
@@ -52,7 +60,7 @@ def main(case: Path, out: Path):
     t0 = time.perf_counter()
     turn = []
     for k, t in enumerate(texts):
-        bed = re.sub(r"(?m)^ranks = \d+$", f"ranks = {cores}", t.read_text())  # the bed's own seed kept
+        bed = dem_ranks(t.read_text(), cores)  # the bed's own seed kept
         s_k, _ = run_variant(out / f"turn_{k}", bed)
         if s_k is None:
             print(f"in turn, bed {k}: failed")

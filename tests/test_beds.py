@@ -206,6 +206,10 @@ def test_ranks_per_bed():
     assert ranks_each(case, 2, 2) == 1  # 2 beds on 2 cores: one rank each
     assert ranks_each(case, 2, 4) == 2  # the cores hold beds x dem.ranks
     assert ranks_each(case, 4, 2) == 1
+    # a growing run's round of fewer beds than cores (fill): an even share of the cores, whatever dem.ranks
+    one = {"dem": {"ranks": 1}}
+    assert ranks_each(one, 1, 2, fill=True) == 2 and ranks_each(one, 1, 2) == 1
+    assert ranks_each(one, 3, 8, fill=True) == 2 and ranks_each(one, 3, 2, fill=True) == 1
 
 
 def test_bed_cases_differ_only_in_seed_and_cores(tmp_path):

@@ -47,10 +47,12 @@ def available_cores() -> int:
     return max(1, cores)
 
 
-def ranks_each(case: dict, beds: int, cores: int) -> int:
+def ranks_each(case: dict, beds: int, cores: int, fill: bool = False) -> int:
     """dem.ranks per bed: the case's when the cores hold every bed at once with them, else as
-    many as an even share of the cores allows (at least 1)."""
-    return max(1, min(case["dem"]["ranks"], cores // beds))
+    many as an even share of the cores allows (at least 1). ``fill`` (a growing run's round of fewer
+    beds than cores): an even share of the cores however few dem.ranks are, so no core idles."""
+    share = max(1, cores // beds)
+    return share if fill else max(1, min(case["dem"]["ranks"], share))
 
 
 @dataclass
@@ -100,12 +102,13 @@ _RANKS_LINE = re.compile(r"^ranks = \d+$", re.M)
 _CORE_LINES = re.compile(r"^(ranks|launcher_args) = .*$", re.M)  # what the cores decide
 
 
-def plan(case: dict, out, indices, cores: int | None = None, write: bool = True) -> list[Bed]:
+def plan(case: dict, out, indices, cores: int | None = None, write: bool = True, fill: bool = False) -> list[Bed]:
     """The beds of ``indices``, their case files written (``write``). A bed whose case folder
-    holds its case with other dem.ranks keeps that file (a resumed run keeps its checkpoints)."""
+    holds its case with other dem.ranks keeps that file (a resumed run keeps its checkpoints).
+    ``fill``: ranks_each's, for a growing run's round."""
     indices = list(indices)
     cores = cores or available_cores()
-    ranks = ranks_each(case, len(indices), cores)
+    ranks = ranks_each(case, len(indices), cores, fill)
     sec, key = seed_key(case)
     seeds = bed_seeds(case[sec][key], max(indices) + 1)
     beds = []
@@ -128,12 +131,12 @@ def plan(case: dict, out, indices, cores: int | None = None, write: bool = True)
 
 
 def run_more_beds(case: dict, out, indices, quiet: bool = False, cores: int | None = None,
-                  resume: bool = True) -> dict[int, str]:
+                  resume: bool = True, fill: bool = False) -> dict[int, str]:
     """Run the beds of ``indices`` (done ones are kept; ``resume``: one stopped with a checkpoint
     continues) in parallel; returns {index: status from its summary.json}. Ctrl-C / SIGTERM
-    stops them (each records 'interrupted') and is raised again."""
+    stops them (each records 'interrupted') and is raised again. ``fill``: plan's."""
     cores = cores or available_cores()
-    beds = plan(case, out, indices, cores)
+    beds = plan(case, out, indices, cores, fill=fill)
     jobs = []
     for bed in beds:
         st = launch.state(bed)
@@ -366,8 +369,10 @@ def _grow(case, out, summary, n, at_once, cores, quiet, t0) -> int:
     """Add rounds of beds while an output misses dem.target_error, each round the beds the measured
     scatter says are missing (beds_needed), up to dem.max_beds and case.max_wall_hours; each round and
     why the growing stopped go into summary['beds']['rounds'] / ['grown_by']. Returns the number of beds
-    run. ``at_once`` is kept for the callers: a round of fewer beds than cores runs them side by side
-    all the same (ranks_each gives each bed the case's dem.ranks at most)."""
+    run. A round of fewer beds than cores gives each an even share of the cores as DEM ranks
+    (ranks_each's ``fill``): one bed on 2 ranks took 0.58 x the wall time of two beds side by side on
+    one rank each (docs/beds_vs_ranks.csv), so a grown 3-bed run costs about 1.6 x a 2-bed one, not 2 x.
+    ``at_once`` is the first round's beds at a time (unused since rounds size themselves)."""
     from ..reports.results import write_summary
 
     kind = case["case"]["kind"]
@@ -389,7 +394,7 @@ def _grow(case, out, summary, n, at_once, cores, quiet, t0) -> int:
             if not quiet:
                 print(f"{case['case']['name']}: {name} known to {100 * rel:.2f} % with {n} beds (target "
                       f"{100 * target:g} %): {len(more)} more", file=sys.stderr, flush=True)
-            run_more_beds(case, out, more, quiet=quiet, cores=cores)
+            run_more_beds(case, out, more, quiet=quiet, cores=cores, fill=True)
             n = more[-1] + 1
             combine_beds(case, out, summary, range(n))
             rounds.append({"beds": n, "worst": worst_relative_error(summary, kind), "wall_s": time.perf_counter() - t0})

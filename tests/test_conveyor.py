@@ -4,6 +4,7 @@ import json
 import math
 import re
 
+import numpy as np
 import pytest
 
 from conftest import ROOT
@@ -166,6 +167,18 @@ def test_result_files(run):
     assert "Fr2a" in (out / "bearing_loads.txt").read_text()
     w = s["wall_time_s"]
     assert 0 <= w["overhead_fraction"] < 1
+    # the bulk's load per element: every element under the bed once, the nodal forces' total (the
+    # paper's weight factors sum to 1 per element), the bed pressing on the belt's upper side
+    e = np.genfromtxt(out / "element_loads.csv", delimiter=",", names=True)  # names: 'Fx_N' for "Fx [N]"
+    n = np.genfromtxt(out / "nodal_forces.csv", delimiter=",", names=True)
+    assert len(np.unique(e["element"])) == len(e) > 0
+    for k in ("Fx_N", "Fy_N", "Fz_N"):
+        assert e[k].sum() == pytest.approx(n[k].sum(), rel=1e-6, abs=1e-6 * np.abs(n["Fz_N"]).sum())  # 9 digits
+    # on the centre roll's part the pressure is the vertical load; on the 30 deg wings it is at least its cos
+    pa = (e["pressure_Pa"] * e["area_m2"]).sum()
+    assert pa > math.cos(math.radians(30.0)) * -e["Fz_N"].sum() > 0
+    # traction x area is the force, to the file's 9 significant digits (1e-6 leaves room for the rounding)
+    assert np.allclose(e["tz_Pa"] * e["area_m2"], e["Fz_N"], rtol=1e-6, atol=1e-9)
 
 
 def test_liggghts_time_breakdown_per_phase(run):

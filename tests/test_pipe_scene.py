@@ -189,7 +189,7 @@ def test_the_rolls_carry_belt_and_bulk_and_the_pipe_is_filled(quick_pipe):
     head = (out / "roll_forces.csv").read_text().splitlines()[0]
     assert head == "station,roll,angle [degree],empty [N],loaded [N],loaded_se [N]"
     assert m["vertical_per_station_N"].keys() == {"station_0", "station_1"}
-    for f in ("pipe.txt", "summary.json", "nodal_forces.csv", "belt.xdmf", "roll_forces.png"):
+    for f in ("pipe.txt", "summary.json", "nodal_forces.csv", "element_loads.csv", "belt.xdmf", "roll_forces.png"):
         assert (out / f).is_file(), f
 
 

@@ -139,7 +139,7 @@ def test_the_pouch_carries_belt_and_bulk_on_its_edge_rollers(quick_pouch):
     assert mf["n22_max_N_per_m"] > mf["n22_mid_span_max_N_per_m"] > 0.0, mf
     head = (out / "edge_rollers.csv").read_text().splitlines()[0]
     assert head == "station,side,roller,closed_form_load [N],loaded [N],loaded_se [N]"
-    for f in ("pouch.txt", "summary.json", "nodal_forces.csv", "report.html"):
+    for f in ("pouch.txt", "summary.json", "nodal_forces.csv", "element_loads.csv", "report.html"):
         assert (out / f).is_file(), f
 
 

@@ -48,7 +48,7 @@ def test_profiles_and_outputs(rig):
         head = (out / f"profile_{name}.csv").read_text().splitlines()[0]
         assert head == "y [m],z [m],u_y [m],u_z [m],u_z_empty [m]"
         assert (out / f"profile_{name}.png").stat().st_size > 0
-    for f in ("deflection_longitudinal.csv", "nodal_forces.csv", "belt.xdmf", "rig.txt", "summary.json"):
+    for f in ("deflection_longitudinal.csv", "nodal_forces.csv", "element_loads.csv", "belt.xdmf", "rig.txt", "summary.json"):
         assert (out / f).is_file(), f
     assert s["dem"]["particles_inserted"] >= 0.99 * s["dem"]["particles_requested"]
     text = (out / "rig.txt").read_text()

@@ -13,10 +13,12 @@ from meshes.facets import FacetError, facets_from_mesh, validate_facets
 from meshes.wall_validity import check_wall, close_seam, seam_pairs
 
 from .. import transfer
+from ..transfer.element_loads import element_loads
 from ..case.data import derived
 from ..case.sections import FE
 from ..coupling.fixed_point import FixedPointLoop, LoopSettings
 from ..errors import MeshError
+from ..reports.outputs import Table
 from ..run import stop_signals
 from ..run.checkpoint import Checkpoints
 
@@ -339,3 +341,23 @@ def nodal_forces(dem, mesh, fac, ff, method, d, timers):
     return transfer.nodal_forces(mesh, fac, method="contact",
                                  contacts=transfer.Contacts(cs.facet, cs.point, cs.force))
 
+
+
+def load_tables(mesh, res) -> list:
+    """The bulk's load on the belt from the last window, as files a user opens: nodal_forces.csv (as the
+    FE model got it: for FE-only studies of the same load, in this tool or another) and element_loads.csv
+    (per element: its facets' forces summed, over its wall area as traction, pressure and shear:
+    coupler/transfer/element_loads.py)."""
+    F = res.nodal_forces
+    x = mesh.nodes
+    e = element_loads(res.facets, res.facet_forces.mean)
+    t = e.traction
+    return [Table("nodal_forces.csv", {"x": x[:, 0], "y": x[:, 1], "z": x[:, 2], "Fx": F[:, 0], "Fy": F[:, 1],
+                                       "Fz": F[:, 2]},
+                  {"x": "m", "y": "m", "z": "m", "Fx": "N", "Fy": "N", "Fz": "N"}),
+            Table("element_loads.csv", {"element": e.element, "x": e.centroid[:, 0], "y": e.centroid[:, 1],
+                                        "z": e.centroid[:, 2], "area": e.area, "Fx": e.force[:, 0],
+                                        "Fy": e.force[:, 1], "Fz": e.force[:, 2], "tx": t[:, 0], "ty": t[:, 1],
+                                        "tz": t[:, 2], "pressure": e.pressure, "shear": e.shear},
+                  {"element": "", "x": "m", "y": "m", "z": "m", "area": "m2", "Fx": "N", "Fy": "N", "Fz": "N",
+                   "tx": "Pa", "ty": "Pa", "tz": "Pa", "pressure": "Pa", "shear": "Pa"})]

@@ -11,11 +11,11 @@ from typing import Callable
 from adapters.interfaces import rayleigh_time
 
 from ..progress import Progress
-from ..reports.outputs import ParticleField, ShellField, StructureField, Table, WallField
+from ..reports.outputs import ParticleField, ShellField, StructureField, WallField
 from ..run import dem_timing
 from ..run.timing import Timers
 from ..statistics import uncertainty
-from .common import (SceneCheckpoints, close_dem, history_reporter, loop_settings, record_loop, run_loop_on_bed,
+from .common import (SceneCheckpoints, close_dem, history_reporter, load_tables, loop_settings, record_loop, run_loop_on_bed,
                      settled_dem)
 from .bed_fidelity import MAX_ITERATIONS, independent_beds, timestep_and_swaps, windows
 
@@ -79,12 +79,9 @@ def couple(case, out: Path, summary: dict, problem, scene, model, timers, settin
 
 
 def shell_files(case, mesh, model, res, parts) -> list:
-    """The files of every such run: the FE's nodal loads (nodal_forces.csv) and, with output.vtk, the belt
+    """The files of every such run: the bulk's load (nodal_forces.csv, element_loads.csv) and, with output.vtk, the belt
     (XDMF and VTU), the wall's traction and the particles for ParaView."""
-    F = res.nodal_forces
-    files = [Table("nodal_forces.csv", {"x": mesh.nodes[:, 0], "y": mesh.nodes[:, 1], "z": mesh.nodes[:, 2],
-                                        "Fx": F[:, 0], "Fy": F[:, 1], "Fz": F[:, 2]},
-                   {"x": "m", "y": "m", "z": "m", "Fx": "N", "Fy": "N", "Fz": "N"})]
+    files = load_tables(mesh, res)
     if case["output"]["vtk"]:
         files += [StructureField("belt.xdmf", model, res.solution), ShellField("belt.vtu", mesh, res.solution.u),
                   WallField("belt_traction.vtu", res.facets, res.facet_forces.mean), ParticleField("particles.vtu", parts)]

@@ -19,6 +19,7 @@ from ...reports.outputs import (HistoryPlot, LinePlot, ParticleField, Rows, Shel
                                WallField)
 from .. import Picture
 from ..belt_output import ROLL_DIAMETER_DRAWN, roll_cylinders
+from ..common import load_tables
 from .resistance import bearing_text
 
 TABLE1_KEYS = ("Fr1a", "Fr1b", "Fa1", "Fr2a", "Fr2b", "Fr3a", "Fr3b", "Fa3")
@@ -140,12 +141,9 @@ def report(case, summary, bm, model, res, belt_only, parts, unc=None) -> list:
     summary["flexure_resistance"] = fx
     sag_se = se.get("sag_mid_m")
     files = bearing_files(case, summary, table)
-    # The bulk's load on the belt nodes (last window, as the FE model got it): for FE-only
-    # studies of the same load, in this tool (benchmarks/section_sensitivity.py) or another.
-    F = res.nodal_forces
-    files.append(Table("nodal_forces.csv", {"x": mesh.nodes[:, 0], "y": mesh.nodes[:, 1], "z": mesh.nodes[:, 2],
-                                            "Fx": F[:, 0], "Fy": F[:, 1], "Fz": F[:, 2]},
-                       {"x": "m", "y": "m", "z": "m", "Fx": "N", "Fy": "N", "Fz": "N"}))
+    # The bulk's load on the belt (last window), per node and per element: for FE-only studies of the
+    # same load, in this tool (benchmarks/section_sensitivity.py) or another
+    files += load_tables(mesh, res)
     # Longitudinal profile on the centre line and transverse sections at the mid-spans.
     x = mesh.nodes
     cl = np.flatnonzero(np.abs(x[:, 1]) < 1e-9)

@@ -16,6 +16,7 @@ from ...statistics import uncertainty
 from ...reports.outputs import LinePlot, ParticleField, ShellField, StructureField, Table, Text, WallField
 from .. import Picture
 from ..belt_output import roll_cylinders
+from ..common import load_tables
 
 ROMAN = ("I", "II", "III", "IV", "V", "VI", "VII", "VIII")
 
@@ -115,10 +116,7 @@ def report(case, summary, bm, model, res, empty, parts, n_part, problem) -> list
             f"frames along x: fixed {reac['fixed']['Fx_N']:.1f} N, sliding {reac['sliding']['Fx_N']:.1f} N "
             f"(pre-tension {T:.1f} N)"]
     files = [Text("rig.txt", "\n".join(text)), *_profiles(case, mesh, sol, empty)]
-    F = res.nodal_forces
-    files.append(Table("nodal_forces.csv", {"x": mesh.nodes[:, 0], "y": mesh.nodes[:, 1], "z": mesh.nodes[:, 2],
-                                            "Fx": F[:, 0], "Fy": F[:, 1], "Fz": F[:, 2]},
-                       {"x": "m", "y": "m", "z": "m", "Fx": "N", "Fy": "N", "Fz": "N"}))
+    files += load_tables(mesh, res)
     if case["output"]["vtk"]:
         files += [StructureField("belt.xdmf", model, sol), ShellField("belt.vtu", mesh, sol.u),
                   WallField("belt_traction.vtu", res.facets, res.facet_forces.mean),

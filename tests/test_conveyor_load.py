@@ -41,6 +41,9 @@ def test_an_overfull_pour_is_topped_up_and_the_load_carried_is_reported(tmp_path
     assert rec["on_belt_after_start"] < conveyor_load.CARRIED * asked
     assert 1 <= len(rec["top_ups"]) <= conveyor_load.PASSES and all(p["poured"] > 0 for p in rec["top_ups"])
     assert rec["top_ups"][0]["on_belt_after"] > rec["on_belt_after_start"]
+    # their DEM time is booked as the top-ups' own phase, steps as the passes asked (a pass: 2 falls of the region)
+    ph = s["dem"]["timing"]["phases"]["top-ups"]
+    assert ph["runs"] == len(rec["top_ups"]) and ph["steps"] > 0
     assert rec["on_belt"] == rec["top_ups"][-1]["on_belt_after"] == s["dem"]["particles_on_belt_at_start"]
     assert rec["fraction"] == pytest.approx(rec["on_belt"] / asked, rel=1e-12)
     # the load reported is the one carried: said in a warning when short of CARRIED, never silently

@@ -79,6 +79,6 @@ def test_the_progress_line():
 @pytest.mark.parametrize("label, phase", [("settle", "settle"), ("belt start", "start-up"), ("startup", "start-up"),
                                           ("average", "windows"), ("contacts", "windows"), ("relax", "relax+swaps"),
                                           ("swap", "relax+swaps"), ("quad9 swap", "relax+swaps"),
-                                          ("final", "snapshots"), ("settled", "snapshots")])
+                                          ("top up", "top-ups"), ("final", "snapshots"), ("settled", "snapshots")])
 def test_labels_of_the_scenes_and_the_loop(label, phase):
     assert dem_timing.phase_of(label) == phase

@@ -2,7 +2,7 @@
 
 The engine reports a time breakdown per run (:class:`adapters.interfaces.DemRunTiming`,
 labelled with the verb that ran it); this groups the runs by what the coupler was doing —
-settling the bed, starting the belt, averaging windows, relaxing after shape updates and
+settling the bed, starting the belt, topping up the pour, averaging windows, relaxing after shape updates and
 staged swaps — and gives each group and the whole run its loop seconds, the shares of the
 engine's parts (pair forces, neighbour lists, communication, output, other: fixes such as
 the mesh wall, integration, computes) and its throughput in particle-steps per second per
@@ -10,7 +10,7 @@ rank. A run continued from a checkpoint holds the runs of this process only.
 """
 from __future__ import annotations
 
-PHASES = ("settle", "start-up", "windows", "relax+swaps", "re-mix", "snapshots")
+PHASES = ("settle", "start-up", "top-ups", "windows", "relax+swaps", "re-mix", "snapshots")
 PART_ORDER = ("pair", "neigh", "comm", "output", "modify", "bond", "kspace", "other")
 
 
@@ -24,6 +24,8 @@ def phase_of(label: str) -> str:
         return "windows"
     if label == "relax" or label.endswith("swap"):  # "swap", "belt start" excluded above, "quad9 swap"
         return "relax+swaps"
+    if label == "top up":  # the pour topped up over the running belt (coupler/scenes/conveyor/load.py): DEM time
+        return "top-ups"
     if label == "re-mix":  # a bed from the bed library made another seed's (coupler/scenes/conveyor/beds.py)
         return "re-mix"
     return "snapshots"  # `run 0` of a particle snapshot (check, final, settled) and anything else

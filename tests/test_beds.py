@@ -386,7 +386,7 @@ def test_a_growing_run_adds_the_beds_its_scatter_says_it_misses(monkeypatch, tmp
     case = {"case": {"name": "c", "kind": "conveyor", "max_wall_hours": 1.0}, "dem": {"target_error": 0.02, "max_beds": 8}}
     summary = {}
     combine(case, tmp_path, summary, range(2))
-    n = beds._grow(case, tmp_path, summary, 2, 2, 2, True, beds.time.perf_counter())
+    n = beds._grow(case, tmp_path, summary, 2, 2, True, beds.time.perf_counter())
     # Fr1a (15 % of Fr2a: above the group floor, its own target) 3 % at 2 beds: 2 x (3/2)^2 = 4.5 -> 5 beds
     # in one round, 1.90 % there: done, where rounds of two ran 6 beds
     assert n == 5 and ran == [[2, 3, 4]] and summary["beds"]["grown_by"] == "target_error"
@@ -396,7 +396,7 @@ def test_a_growing_run_adds_the_beds_its_scatter_says_it_misses(monkeypatch, tmp
     ran.clear()
     case["dem"]["target_error"] = 0.001
     combine(case, tmp_path, summary, range(2))
-    assert beds._grow(case, tmp_path, summary, 2, 2, 2, True, beds.time.perf_counter()) == 8
+    assert beds._grow(case, tmp_path, summary, 2, 2, True, beds.time.perf_counter()) == 8
     assert summary["beds"]["grown_by"] == "max_beds" and ran == [[2, 3, 4, 5, 6, 7]]
     # an estimate that falls short is followed by another round: a scatter that shrinks slower than 1/sqrt(N)
     ran.clear()
@@ -405,7 +405,7 @@ def test_a_growing_run_adds_the_beds_its_scatter_says_it_misses(monkeypatch, tmp
         "metrics.sag_mid_span_m": {"mean": 1.0, "se": 0.03 * (2 / len(list(idx))) ** 0.25}}})
     monkeypatch.setattr(beds, "combine_beds", slow)
     slow(case, tmp_path, summary, range(2))
-    assert beds._grow(case, tmp_path, summary, 2, 2, 2, True, beds.time.perf_counter()) == 8
+    assert beds._grow(case, tmp_path, summary, 2, 2, True, beds.time.perf_counter()) == 8
     assert ran[0] == [2, 3, 4] and len(ran) >= 2  # 5 beds first (the law), then more on what 5 measured
 
 

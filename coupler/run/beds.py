@@ -216,7 +216,7 @@ def run_beds(case: dict, checks: list, out, quiet: bool = False, resume: bool = 
                 run_more_beds(case, out, range(n), quiet=quiet, cores=cores, resume=resume)
                 combine_beds(case, out, summary, range(n))
                 if case["dem"].get("max_beds"):
-                    n = _grow(case, out, summary, n, at_once, cores, quiet, t0)
+                    n = _grow(case, out, summary, n, cores, quiet, t0)
                 _pictures_of_one_bed(out, summary, claim)
             summary["wall_time_s"] = {**(summary.get("wall_time_s") or {}), "total": time.perf_counter() - t0}
             write_summary(out, summary)
@@ -298,20 +298,24 @@ def _pictures_of_one_bed(out: Path, summary: dict, claim: Path | None = None) ->
 STOPPED = {"max_beds": "dem.max_beds", "max_wall_hours": "case.max_wall_hours"}
 
 
-def target_outputs(kind: str):
-    """The scene's outputs a growing run must know to dem.target_error (its plug-in's regex)."""
+def _scene_regex(kind: str, hook: str, default: str | None):
+    """The scene plug-in's regex ``hook`` (Scene.target_outputs, .target_groups) compiled, else ``default``'s."""
     from ..scenes import registry
 
     scene = registry().get(kind)
-    return re.compile(scene.target_outputs if scene is not None and scene.target_outputs else r"^$")
+    pattern = getattr(scene, hook) if scene is not None else None
+    pattern = pattern or default
+    return re.compile(pattern) if pattern else None
+
+
+def target_outputs(kind: str):
+    """The scene's outputs a growing run must know to dem.target_error (its plug-in's regex)."""
+    return _scene_regex(kind, "target_outputs", r"^$")
 
 
 def target_groups(kind: str):
     """The scene's groups of like outputs (its plug-in's regex, group 1 naming the group), or None."""
-    from ..scenes import registry
-
-    scene = registry().get(kind)
-    return re.compile(scene.target_groups) if scene is not None and getattr(scene, "target_groups", None) else None
+    return _scene_regex(kind, "target_groups", None)
 
 
 # An output of a group (a station's rolls, an idler's bearings) smaller than this share of the group's
@@ -365,14 +369,13 @@ def beds_needed(summary: dict, kind: str | None, n: int, target: float) -> int:
     return need
 
 
-def _grow(case, out, summary, n, at_once, cores, quiet, t0) -> int:
+def _grow(case, out, summary, n, cores, quiet, t0) -> int:
     """Add rounds of beds while an output misses dem.target_error, each round the beds the measured
     scatter says are missing (beds_needed), up to dem.max_beds and case.max_wall_hours; each round and
     why the growing stopped go into summary['beds']['rounds'] / ['grown_by']. Returns the number of beds
     run. A round of fewer beds than cores gives each an even share of the cores as DEM ranks
     (ranks_each's ``fill``): one bed on 2 ranks took 0.58 x the wall time of two beds side by side on
-    one rank each (docs/beds_vs_ranks.csv), so a grown 3-bed run costs about 1.6 x a 2-bed one, not 2 x.
-    ``at_once`` is the first round's beds at a time (unused since rounds size themselves)."""
+    one rank each (docs/beds_vs_ranks.csv), so a grown 3-bed run costs about 1.6 x a 2-bed one, not 2 x."""
     from ..reports.results import write_summary
 
     kind = case["case"]["kind"]

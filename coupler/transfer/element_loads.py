@@ -40,15 +40,18 @@ def element_loads(facets, forces: np.ndarray) -> ElementLoads:
     if len(forces) != len(facets):
         raise ValueError(f"{len(forces)} facet forces for {len(facets)} facets")
     elements, which = np.unique(facets.parent, return_inverse=True)
-    n = len(elements)
+
+    def per_element(w):  # (F,) or (F, 3) summed over each element's facets
+        out = np.zeros((len(elements),) + w.shape[1:])
+        np.add.at(out, which, w)
+        return out
+
     av = facets.area_vectors()
     a = np.linalg.norm(av, axis=1)
-    area = np.bincount(which, weights=a, minlength=n)
-    force = np.stack([np.bincount(which, weights=forces[:, k], minlength=n) for k in range(3)], axis=1)
-    normal = np.stack([np.bincount(which, weights=av[:, k], minlength=n) for k in range(3)], axis=1)
+    area, force = per_element(a), per_element(forces)
+    normal = per_element(av)
     normal /= np.linalg.norm(normal, axis=1, keepdims=True)
-    c = facets.centroids()
-    centroid = np.stack([np.bincount(which, weights=a * c[:, k], minlength=n) for k in range(3)], axis=1) / area[:, None]
+    centroid = per_element(a[:, None] * facets.centroids()) / area[:, None]
     fn = np.einsum("ij,ij->i", force, normal)
     tangential = force - fn[:, None] * normal
     # + 0.0: an unloaded element's pressure is 0, not -0
